@@ -1,0 +1,2 @@
+//! Camera calibration from chart photographs: reading images, locating patches, the
+//! response curve, and spectral sensitivities.

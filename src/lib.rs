@@ -1,0 +1,21 @@
+//! photomatch: calibrate a camera from a ColorChecker photograph, render the photographed
+//! scene spectrally through that camera, compare render and photograph, report why they
+//! agree or not; reproducibly, with every stage content-hashed and cached.
+//!
+//! Data flows one way: [`manifest`] (typed, checked YAML) → [`dag`] (the plan of stages and
+//! their keys) → [`stages`] (each a [`stage::Stage`]) → [`cache`] (content-addressed
+//! outputs) → [`report`]. The physics lives in libraries that know nothing of the pipeline:
+//! [`spectrum`] (spectra and colorimetry), [`render`] (the path tracer) and [`calibrate`]
+//! (camera response and sensitivities).
+
+#![warn(missing_docs)]
+
+pub mod cache;
+pub mod calibrate;
+pub mod dag;
+pub mod manifest;
+pub mod render;
+pub mod report;
+pub mod spectrum;
+pub mod stage;
+pub mod stages;

@@ -1,0 +1,2 @@
+//! The per-experiment report: `report.html` (standalone, with images and plots) and
+//! `summary.json`.

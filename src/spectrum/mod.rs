@@ -1,0 +1,6 @@
+//! Spectra, CIE colorimetry and photometry, and the spectral representations that light
+//! transport carries (box bins, hero wavelengths).
+
+mod tabulated;
+
+pub use tabulated::{Nm, Outside, Spectrum, SpectrumError};

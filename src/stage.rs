@@ -1,0 +1,119 @@
+//! The interface every pipeline stage implements.
+//!
+//! A stage is a pure function of its parameters, the files it names and the outputs of the
+//! stages it depends on. The DAG (`crate::dag`) computes its key from exactly those things,
+//! runs it when no finished record for the key exists, and stores what it wrote in the
+//! content-addressed cache (`crate::cache`). A stage knows nothing of the CLI, of YAML or of
+//! the cache layout: it reads its inputs through a [`StageContext`] and writes plain files
+//! into the context's output directory.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use serde::de::DeserializeOwned;
+
+/// One kind of work in the pipeline (calibrate, render, compare, report, ...).
+pub trait Stage: Send + Sync {
+    /// The stage kind, e.g. `"render"`. Part of the key; also what `--force KIND` names.
+    fn kind(&self) -> &'static str;
+
+    /// Implementation version. Bump it when a code change alters what the stage computes,
+    /// so that every cached result of the old code becomes stale.
+    fn version(&self) -> u32;
+
+    /// The stage's parameters as JSON of a typed struct (`serde_json::to_value(&params)`).
+    /// The key hashes its canonical form, so YAML formatting never changes a key.
+    fn params(&self) -> serde_json::Value;
+
+    /// Files the stage reads directly from disk. They are hashed by content into the key and
+    /// checked again after the run, so an edit made while the stage ran is caught.
+    fn files(&self) -> Vec<PathBuf> {
+        Vec::new()
+    }
+
+    /// Does the work: read inputs from `ctx`, write outputs into `ctx.out_dir()`.
+    fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()>;
+}
+
+/// A finished stage's outputs, as a later stage sees them.
+#[derive(Debug, Clone, Default)]
+pub struct Artifact {
+    /// Output files by name (`"render.exr"`), at their read-only place in the cache.
+    pub files: BTreeMap<String, PathBuf>,
+    /// The metadata the stage recorded with [`StageContext::set_meta`].
+    pub meta: serde_json::Map<String, serde_json::Value>,
+}
+
+impl Artifact {
+    /// The path of output `name`, or an error naming what the stage did write.
+    pub fn file(&self, name: &str) -> anyhow::Result<&Path> {
+        self.files.get(name).map(PathBuf::as_path).with_context(|| {
+            let have: Vec<&str> = self.files.keys().map(String::as_str).collect();
+            format!("the input has no output named {name:?} (it has: {})", have.join(", "))
+        })
+    }
+
+    /// Output `name` parsed as JSON.
+    pub fn read_json<T: DeserializeOwned>(&self, name: &str) -> anyhow::Result<T> {
+        let path = self.file(name)?;
+        let text = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_slice(&text).with_context(|| format!("parsing {}", path.display()))
+    }
+}
+
+/// What a running stage sees: its inputs by role, a fresh directory for its outputs, a place
+/// for metadata and a way to show progress.
+pub struct StageContext {
+    inputs: BTreeMap<String, Artifact>,
+    out_dir: PathBuf,
+    meta: serde_json::Map<String, serde_json::Value>,
+    progress: indicatif::ProgressBar,
+}
+
+impl StageContext {
+    /// A context with the given inputs writing into `out_dir` (which must exist and be
+    /// empty). The executor makes these; tests may too.
+    pub fn new(inputs: BTreeMap<String, Artifact>, out_dir: PathBuf, progress: indicatif::ProgressBar) -> Self {
+        StageContext { inputs, out_dir, meta: serde_json::Map::new(), progress }
+    }
+
+    /// The outputs of the upstream stage bound to `role` when the plan was made.
+    pub fn input(&self, role: &str) -> anyhow::Result<&Artifact> {
+        self.inputs.get(role).with_context(|| format!("stage has no input with role {role:?}"))
+    }
+
+    /// Every input, by role.
+    pub fn inputs(&self) -> &BTreeMap<String, Artifact> {
+        &self.inputs
+    }
+
+    /// The directory to write outputs into; every regular file left in it becomes an output,
+    /// named by its path relative to this directory.
+    pub fn out_dir(&self) -> &Path {
+        &self.out_dir
+    }
+
+    /// Writes `value` as pretty JSON to output `name`.
+    pub fn write_json(&self, name: &str, value: &impl serde::Serialize) -> anyhow::Result<()> {
+        let path = self.out_dir.join(name);
+        let text = serde_json::to_vec_pretty(value)?;
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+    }
+
+    /// Records a small metadata value (a count, a metric, a time) in the stage's record.
+    pub fn set_meta(&mut self, key: &str, value: impl Into<serde_json::Value>) {
+        self.meta.insert(key.to_string(), value.into());
+    }
+
+    /// The metadata recorded so far.
+    pub fn meta(&self) -> &serde_json::Map<String, serde_json::Value> {
+        &self.meta
+    }
+
+    /// A progress bar for this stage. Set its length and advance it; it is drawn only when
+    /// stderr is a terminal and never garbles log lines.
+    pub fn progress(&self) -> &indicatif::ProgressBar {
+        &self.progress
+    }
+}
