@@ -13,7 +13,7 @@ run: build
 
 ## Runs every test: unit, integration, end-to-end.
 test:
-	$(CARGO) test --locked --release
+	$(CARGO) test --locked
 
 ## Benchmarks; prints a table.
 bench:
