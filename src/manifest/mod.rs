@@ -1,10 +1,20 @@
 //! Experiment manifests (`experiments/*.yaml`): the typed schema, loading with
 //! serde-saphyr, checks that point at `FILE:LINE:COL`, and sweep expansion.
 //!
-//! Each section of the schema lives in its own file; this file holds the top level.
+//! Each section of the schema lives in its own file; this file holds the top level and
+//! [`load`], which parses a manifest, checks it (see [`check`] for how sections report
+//! problems) and expands its sweep into variants. Every problem is a [`Diagnostic`] printed
+//! as `FILE:LINE:COL: error: message` with the offending line; `load` returns all of them.
+//!
+//! serde stops at the first error that makes the YAML unreadable as the schema (a syntax
+//! error, an unknown key, a wrong type), so such an error is reported alone; the checks
+//! after parsing (missing files, unknown spectrum names, ranges, sweep paths) are all
+//! reported together.
 
 pub mod calibrate;
 pub mod camera;
+pub mod check;
+pub mod diagnostics;
 pub mod render;
 pub mod report;
 pub mod scene;
@@ -13,15 +23,20 @@ pub mod study;
 pub mod sweep;
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use serde_saphyr::Spanned;
+
+pub use check::{Check, CheckCx};
+pub use diagnostics::{Diagnostic, Diagnostics, Source};
 
 /// One experiment, as written in `experiments/NAME.yaml`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
     /// Schema version; only `1` exists.
-    pub version: u32,
+    pub version: Spanned<u32>,
     /// What the experiment is for, shown at the top of its report.
     #[serde(default)]
     pub description: Option<String>,
@@ -46,10 +61,202 @@ pub struct Manifest {
     /// A study of the spectral representation's colour error and cost.
     #[serde(default)]
     pub spectral_resolution: Option<study::SpectralResolutionSection>,
-    /// Parameters to sweep over.
-    #[serde(default)]
+    /// Parameters to sweep over. Not serialised: a variant is the manifest with the sweep
+    /// applied, and the sweep itself is no parameter of any stage.
+    #[serde(default, skip_serializing)]
     pub sweep: Option<sweep::SweepSection>,
     /// What the report shows.
     #[serde(default)]
     pub report: Option<report::ReportSection>,
+}
+
+/// Largest manifest accepted; a manifest is a few kilobytes, so anything bigger is a mistake.
+pub const MAX_MANIFEST_BYTES: u64 = 4 << 20;
+
+/// A loaded, checked manifest and its sweep variants.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// The experiment's name: the manifest's file stem.
+    pub name: String,
+    /// The manifest's directory; paths in it are relative to this.
+    pub dir: PathBuf,
+    /// The file and its text.
+    pub source: Source,
+    /// The manifest as written.
+    pub manifest: Manifest,
+    /// One manifest per sweep point (just the manifest when there is no sweep).
+    pub variants: Vec<Variant>,
+}
+
+/// The manifest with one point of its sweep applied.
+#[derive(Debug, Clone)]
+pub struct Variant {
+    /// The swept values (empty without a sweep).
+    pub point: sweep::Point,
+    /// The manifest with those values set.
+    pub manifest: Manifest,
+}
+
+/// Reads, parses and checks the manifest at `path` and expands its sweep. Returns every
+/// problem found; never panics, whatever the file holds.
+pub fn load(path: &Path) -> Result<Experiment, Diagnostics> {
+    let fail = |message: String| Diagnostics(vec![Source::whole(path, message)]);
+    let meta = std::fs::metadata(path).map_err(|e| fail(format!("cannot read the manifest: {e}")))?;
+    if meta.len() > MAX_MANIFEST_BYTES {
+        return Err(fail(format!("the manifest is {} bytes; the limit is {MAX_MANIFEST_BYTES} (is this the right file?)", meta.len())));
+    }
+    let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read the manifest: {e}")))?;
+    let text = match String::from_utf8(bytes) {
+        Ok(text) => text,
+        Err(e) => {
+            let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            let line = valid.iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+            let column = valid.iter().rev().take_while(|&&b| b != b'\n').count() as u64 + 1;
+            let source = Source { file: path.to_path_buf(), text: String::new() };
+            return Err(Diagnostics(vec![source.at(line, column, "the manifest is not UTF-8 text (a binary file?)")]));
+        }
+    };
+    let source = Source { file: path.to_path_buf(), text };
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "experiment".into());
+    let manifest = parse(&source)?;
+    let variants = check(&source, &dir, &manifest)?;
+    Ok(Experiment { name, dir, source, manifest, variants })
+}
+
+/// Parses the manifest text into the schema.
+pub fn parse(source: &Source) -> Result<Manifest, Diagnostics> {
+    if source.text.trim().is_empty() || source.text.lines().all(|l| l.trim_start().starts_with('#') || l.trim().is_empty()) {
+        return Err(Diagnostics(vec![source.at(1, 1, "the manifest is empty; it needs at least `version: 1`")]));
+    }
+    serde_saphyr::from_str::<Manifest>(&source.text).map_err(|e| Diagnostics(vec![yaml_diagnostic(source, &e)]))
+}
+
+/// A serde-saphyr error as a diagnostic, with did-you-mean for unknown keys and variants.
+fn yaml_diagnostic(source: &Source, err: &serde_saphyr::Error) -> Diagnostic {
+    use serde_saphyr::{Error as E, MessageFormatter as _};
+    let err = err.without_snippet();
+    let message = match err {
+        E::SerdeUnknownField { field, expected, .. } => {
+            format!("unknown key `{field}`{}; expected one of: {}", diagnostics::did_you_mean(field, expected.iter().copied()), expected.join(", "))
+        }
+        E::SerdeUnknownVariant { variant, expected, .. } => {
+            format!("unknown kind `{variant}`{}; expected one of: {}", diagnostics::did_you_mean(variant, expected.iter().copied()), expected.join(", "))
+        }
+        E::DuplicateMappingKey { key: Some(key), .. } => format!("duplicate key `{key}`; each key may appear once"),
+        other => serde_saphyr::UserMessageFormatter.format_message(other).into_owned(),
+    };
+    let at = err.location().unwrap_or(serde_saphyr::Location::UNKNOWN);
+    source.at_location(&at, message)
+}
+
+/// Runs every section's checks on the manifest and on each sweep variant; returns the
+/// variants when nothing is wrong.
+fn check(source: &Source, dir: &Path, manifest: &Manifest) -> Result<Vec<Variant>, Diagnostics> {
+    let spectra: Vec<&str> = manifest.spectra.keys().map(String::as_str).collect();
+    let mut cx = CheckCx::new(source, dir, spectra.clone());
+    check::check_sections(manifest, &mut cx);
+    let mut found = cx.into_diagnostics();
+    let mut variants = Vec::new();
+    let sweep = manifest.sweep.clone().unwrap_or_default();
+    let points = if sweep.params.is_empty() { vec![sweep::Point { values: Vec::new() }] } else { sweep.points().unwrap_or_default() };
+    if found.is_empty() {
+        let base = serde_json::to_value(manifest).expect("a manifest always serialises to JSON");
+        for point in points {
+            match apply(source, manifest, &sweep, &base, &point) {
+                Ok(variant) => {
+                    // A variant's own values carry no position: point at the sweep key.
+                    let mut cx = CheckCx::new(source, dir, spectra.clone());
+                    check::check_sections(&variant.manifest, &mut cx);
+                    for mut d in cx.into_diagnostics() {
+                        if d.line == 0 {
+                            let at = sweep.params[0].path.referenced;
+                            d = source.at_location(&at, format!("with {}: {}", point.label(), d.message));
+                        }
+                        if !found.contains(&d) {
+                            found.push(d);
+                        }
+                    }
+                    variants.push(variant);
+                }
+                Err(d) => {
+                    if !found.contains(&d) {
+                        found.push(d);
+                    }
+                }
+            }
+        }
+    }
+    if found.is_empty() { Ok(variants) } else { Err(Diagnostics(found)) }
+}
+
+/// The manifest with `point` applied, or a diagnostic at the sweep key that does not fit.
+fn apply(source: &Source, manifest: &Manifest, sweep: &sweep::SweepSection, base: &serde_json::Value, point: &sweep::Point) -> Result<Variant, Diagnostic> {
+    if point.values.is_empty() {
+        return Ok(Variant { point: point.clone(), manifest: manifest.clone() });
+    }
+    let mut doc = base.clone();
+    for ((path, value), param) in point.values.iter().zip(&sweep.params) {
+        sweep::set_path(&mut doc, path, value.clone()).map_err(|e| source.at_location(&param.path.referenced, format!("cannot sweep `{path}`: {e}")))?;
+    }
+    let mut variant: Manifest = serde_json::from_value(doc).map_err(|e| {
+        let at = sweep.params[0].path.referenced;
+        source.at_location(&at, format!("with {}: the swept value does not fit: {e}", point.label()))
+    })?;
+    variant.sweep = None;
+    Ok(Variant { point: point.clone(), manifest: variant })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load_text(text: &str) -> Result<Experiment, Diagnostics> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("e.yaml");
+        std::fs::write(&path, text).unwrap();
+        load(&path).map_err(|mut d| {
+            d.0.iter_mut().for_each(|d| d.file = "e.yaml".into());
+            d
+        })
+    }
+
+    #[test]
+    fn minimal_manifest_loads() {
+        let e = load_text("version: 1\n").unwrap();
+        assert_eq!(e.name, "e");
+        assert_eq!(e.variants.len(), 1);
+    }
+
+    #[test]
+    fn unknown_key_points_at_it_with_suggestion() {
+        let d = load_text("version: 1\nreprot: {}\n").unwrap_err();
+        assert_eq!(d.0.len(), 1);
+        assert_eq!((d.0[0].line, d.0[0].column), (2, 1));
+        assert!(d.0[0].message.contains("did you mean `report`"), "{}", d.0[0].message);
+    }
+
+    #[test]
+    fn all_check_errors_are_reported() {
+        let d = load_text("version: 2\nreport:\n  include: [missing.png, notes.txt]\n").unwrap_err();
+        assert_eq!(d.0.len(), 3, "{d}");
+    }
+
+    #[test]
+    fn sweep_expands_and_bad_path_points_at_key() {
+        let e = load_text("version: 1\nsweep:\n  description: [a, b]\n").unwrap();
+        assert_eq!(e.variants.len(), 2);
+        assert_eq!(e.variants[1].manifest.description.as_deref(), Some("b"));
+        let d = load_text("version: 1\nsweep:\n  descriptoin: [a, b]\n").unwrap_err();
+        assert_eq!((d.0[0].line, d.0[0].column), (3, 3), "{d}");
+        assert!(d.0[0].message.contains("did you mean `description`"), "{d}");
+    }
+
+    #[test]
+    fn hostile_inputs_give_errors_not_panics() {
+        for text in ["", "\u{0}\u{1}", "[[[[[[[[[[", &"[".repeat(100_000), &"a:\n ".repeat(5000), "version: 1\nversion: 1\n", "*x", "version: !!binary AAAA"] {
+            assert!(load_text(text).is_err(), "{text:.20}");
+        }
+    }
 }
