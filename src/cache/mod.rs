@@ -1,2 +1,179 @@
 //! The content-addressed cache: objects by blake3 hash, one record per stage key, locks per
 //! key, a stat cache for file hashes, and garbage collection.
+//!
+//! Layout under the cache root (`cache/`, `--cache DIR` or `PHOTOMATCH_CACHE`):
+//!
+//! ```text
+//! objects/ab/cdef…       output files, named by the blake3 hash of their content, read-only
+//! records/ab/cdef….json  one record per finished stage key: its outputs, timing, metadata
+//! labels/ab/cdef…        the key a stage label (`experiment/role`) last finished with
+//! locks/ab/cdef….lock    a lock file per stage key, held while the stage runs
+//! logs/ab/cdef….log      what a failed stage said
+//! tmp/                   work directories of running stages; never trusted
+//! stat.json              stat cache: (path, size, mtime, inode) → content hash
+//! ```
+//!
+//! Crash safety: every file is written to a temporary name in its final directory, fsynced
+//! and renamed into place; a stage's record is written only after all its objects are in
+//! place. A run killed at any moment leaves at most temporary files and objects without a
+//! record: nothing a later run trusts. `photomatch gc` removes them.
+
+mod atomic;
+mod gc;
+mod hash;
+mod lock;
+mod record;
+mod statcache;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+
+pub use gc::GcStats;
+pub use hash::{Hash, hash_file};
+pub use lock::KeyLock;
+pub use record::{FileHash, Record};
+pub use statcache::{Fingerprint, StatCache};
+
+/// The environment variable naming the cache directory.
+pub const CACHE_ENV: &str = "PHOTOMATCH_CACHE";
+
+/// A cache directory.
+#[derive(Debug, Clone)]
+pub struct Cache {
+    root: PathBuf,
+}
+
+impl Cache {
+    /// Opens (creating if needed) the cache at `root`.
+    pub fn open(root: impl Into<PathBuf>) -> anyhow::Result<Self> {
+        let root = root.into();
+        for sub in ["objects", "records", "labels", "locks", "logs", "tmp"] {
+            let dir = root.join(sub);
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating the cache directory {} (is the cache path writable? set --cache or {CACHE_ENV})", dir.display()))?;
+        }
+        Ok(Cache { root })
+    }
+
+    /// The cache root.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// `sub/ab/cdef…{ext}` for hash `h`.
+    fn sharded(&self, sub: &str, h: &Hash, ext: &str) -> PathBuf {
+        let hex = h.to_hex();
+        self.root.join(sub).join(&hex[..2]).join(format!("{}{ext}", &hex[2..]))
+    }
+
+    /// Where the object with content hash `h` lives.
+    pub fn object_path(&self, h: &Hash) -> PathBuf {
+        self.sharded("objects", h, "")
+    }
+
+    /// Where the record of stage key `key` lives.
+    pub fn record_path(&self, key: &Hash) -> PathBuf {
+        self.sharded("records", key, ".json")
+    }
+
+    /// Where a failed stage's log goes.
+    pub fn log_path(&self, key: &Hash) -> PathBuf {
+        self.sharded("logs", key, ".log")
+    }
+
+    /// Whether a finished record exists for `key` (one `stat`; the fast path of a no-op run).
+    pub fn has_record(&self, key: &Hash) -> bool {
+        self.record_path(key).is_file()
+    }
+
+    /// The record of `key`, if the stage finished.
+    pub fn record(&self, key: &Hash) -> anyhow::Result<Option<Record>> {
+        let path = self.record_path(key);
+        match std::fs::read(&path) {
+            Ok(bytes) => serde_json::from_slice(&bytes).map(Some).with_context(|| format!("the cache record {} is unreadable; run `photomatch gc` or delete it", path.display())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(e).with_context(|| format!("reading {}", path.display())),
+        }
+    }
+
+    /// Moves file `src` into the object store (fsynced, read-only) and returns its hash. The
+    /// file must not change afterwards; `src` is consumed.
+    pub fn put_object(&self, src: &Path) -> anyhow::Result<Hash> {
+        let h = hash_file(src)?;
+        let dst = self.object_path(&h);
+        if dst.is_file() {
+            std::fs::remove_file(src).ok();
+            return Ok(h);
+        }
+        atomic::move_into_place(src, &dst)?;
+        Ok(h)
+    }
+
+    /// Writes `record` (after its objects are in place) and points its label at it. Neither
+    /// file is rewritten when it already has this content, so a no-op run writes nothing.
+    pub fn put_record(&self, record: &Record) -> anyhow::Result<()> {
+        let text = serde_json::to_vec_pretty(record)?;
+        atomic::write(&self.record_path(&record.key), &text)?;
+        self.set_label(&record.label, &record.key)
+    }
+
+    /// The key the stage labelled `label` last finished with.
+    pub fn label(&self, label: &str) -> Option<Hash> {
+        let text = std::fs::read_to_string(self.sharded("labels", &Hash::of(label.as_bytes()), "")).ok()?;
+        Hash::from_hex(text.trim()).ok()
+    }
+
+    fn set_label(&self, label: &str, key: &Hash) -> anyhow::Result<()> {
+        if self.label(label) == Some(*key) {
+            return Ok(());
+        }
+        atomic::write(&self.sharded("labels", &Hash::of(label.as_bytes()), ""), key.to_hex().as_bytes())
+    }
+
+    /// Writes a failed stage's log and returns its path.
+    pub fn write_log(&self, key: &Hash, text: &str) -> anyhow::Result<PathBuf> {
+        let path = self.log_path(key);
+        atomic::write(&path, text.as_bytes())?;
+        Ok(path)
+    }
+
+    /// Takes the lock of stage key `key`, waiting while another process holds it.
+    pub fn lock(&self, key: &Hash) -> anyhow::Result<KeyLock> {
+        KeyLock::acquire(&self.sharded("locks", key, ".lock"))
+    }
+
+    /// A fresh, empty work directory for a stage run, inside the cache (so that outputs
+    /// are renamed, not copied, into the object store).
+    pub fn work_dir(&self) -> anyhow::Result<tempfile::TempDir> {
+        tempfile::Builder::new().prefix("run-").tempdir_in(self.root.join("tmp")).context("creating a work directory in the cache")
+    }
+
+    /// The stat cache file.
+    pub fn stat_cache_path(&self) -> PathBuf {
+        self.root.join("stat.json")
+    }
+
+    /// Held (shared) for the whole of a run, so that `gc` (which takes it exclusively) never
+    /// removes the objects or work directories of a run in progress.
+    pub fn shared(&self) -> anyhow::Result<std::fs::File> {
+        let file = self.gc_lock_file()?;
+        file.lock_shared().context("taking the cache's shared lock")?;
+        Ok(file)
+    }
+
+    fn exclusive(&self) -> anyhow::Result<std::fs::File> {
+        let file = self.gc_lock_file()?;
+        file.lock().context("waiting for running `photomatch run`s to finish before gc")?;
+        Ok(file)
+    }
+
+    fn gc_lock_file(&self) -> anyhow::Result<std::fs::File> {
+        let path = self.root.join("gc.lock");
+        std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).with_context(|| format!("opening {}", path.display()))
+    }
+
+    /// Removes objects no record references, and leftovers of interrupted runs.
+    pub fn gc(&self) -> anyhow::Result<GcStats> {
+        gc::collect(self)
+    }
+}

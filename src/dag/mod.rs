@@ -1,5 +1,11 @@
 //! The plan: stages, their dependencies and their keys; and the executor that runs them.
 
+mod exec;
+mod key;
 mod plan;
+mod status;
 
+pub use exec::{Force, Keyed, META_KEY, META_SECONDS, Outcome, RunOptions, State, keys, run};
+pub use key::{canonical_json, first_difference, stage_key};
 pub use plan::{Node, NodeId, PlanBuilder};
+pub use status::{Reason, StageStatus, stale_reason, status};

@@ -1,12 +1,18 @@
 //! The stage kinds. Each module turns one manifest section into [`crate::stage::Stage`]s and
 //! plans them into the DAG; adding a stage kind means one module here and one line in
 //! [`PLANNERS`].
+//!
+//! [`plan_experiment`] plans one experiment: every sweep variant through every planner (the
+//! plan deduplicates the stages variants share), then one [`report`] stage that depends on
+//! everything planned for the experiment.
+
+pub mod report;
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::dag::{NodeId, PlanBuilder};
-use crate::manifest::Manifest;
+use crate::manifest::{Experiment, Manifest};
 use crate::spectrum::Spectrum;
 
 /// What a stage module sees while it plans: the manifest (one sweep variant of it), where it
@@ -56,4 +62,25 @@ pub fn plan(manifest: &Manifest, dir: &Path, experiment: &str, builder: &mut Pla
         step(&mut planner)?;
     }
     Ok(planner.planned)
+}
+
+/// What was planned for one sweep variant.
+#[derive(Debug, Clone)]
+pub struct PlannedVariant {
+    /// The swept values.
+    pub point: crate::manifest::sweep::Point,
+    /// Nodes by role.
+    pub nodes: BTreeMap<String, NodeId>,
+}
+
+/// Plans an experiment: each sweep variant (labelled `name[exponent=10]`, or just `name`
+/// without a sweep), then its report. Returns the report's node.
+pub fn plan_experiment(exp: &Experiment, builder: &mut PlanBuilder) -> anyhow::Result<NodeId> {
+    let mut variants = Vec::with_capacity(exp.variants.len());
+    for v in &exp.variants {
+        let label = if v.point.values.is_empty() { exp.name.clone() } else { format!("{}[{}]", exp.name, v.point.label()) };
+        let nodes = plan(&v.manifest, &exp.dir, &label, builder)?;
+        variants.push(PlannedVariant { point: v.point.clone(), nodes });
+    }
+    report::plan(exp, &variants, builder)
 }

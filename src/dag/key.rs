@@ -1,0 +1,138 @@
+//! Stage keys: what a stage's result depends on, hashed.
+//!
+//! key = blake3(canonical JSON of {kind, version, params, files: [content hash…],
+//! inputs: [[role, input key]…]})
+//!
+//! The parameters are the JSON of the stage's typed parameter struct, never the YAML text,
+//! so comments and key order in a manifest change no key. Canonical JSON here means object
+//! keys sorted, no whitespace, numbers as serde_json prints them (shortest round-trip form),
+//! which is the same on every machine. Files enter by content only, not by path, so a
+//! checkout in another directory gives the same keys.
+
+use serde_json::Value;
+
+use crate::cache::Hash;
+
+/// Domain separation: bump to invalidate every key (a change in how keys are formed).
+const KEY_SCHEME: &str = "photomatch-stage-key-1";
+
+/// Writes `v` as canonical JSON: sorted object keys, no whitespace.
+pub fn canonical_json(v: &Value) -> String {
+    let mut out = String::new();
+    write_canonical(v, &mut out);
+    out
+}
+
+fn write_canonical(v: &Value, out: &mut String) {
+    match v {
+        Value::Object(map) => {
+            let mut entries: Vec<(&String, &Value)> = map.iter().collect();
+            entries.sort_by(|a, b| a.0.cmp(b.0));
+            out.push('{');
+            for (i, (k, v)) in entries.into_iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(&Value::String(k.clone()).to_string());
+                out.push(':');
+                write_canonical(v, out);
+            }
+            out.push('}');
+        }
+        Value::Array(items) => {
+            out.push('[');
+            for (i, item) in items.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                write_canonical(item, out);
+            }
+            out.push(']');
+        }
+        scalar => out.push_str(&scalar.to_string()),
+    }
+}
+
+/// The key of a stage with these ingredients.
+pub fn stage_key(kind: &str, version: u32, params: &Value, files: &[Hash], inputs: &[(String, Hash)]) -> Hash {
+    let doc = serde_json::json!({
+        "scheme": KEY_SCHEME,
+        "kind": kind,
+        "version": version,
+        "params": params,
+        "files": files.iter().map(Hash::to_hex).collect::<Vec<_>>(),
+        "inputs": inputs.iter().map(|(role, key)| [role.clone(), key.to_hex()]).collect::<Vec<_>>(),
+    });
+    Hash::of(canonical_json(&doc).as_bytes())
+}
+
+/// The first difference between two parameter documents, as `path: old → new`, for
+/// `status` ("parameter `spp` changed: 16 → 64").
+pub fn first_difference(old: &Value, new: &Value) -> Option<String> {
+    fn walk(path: &str, old: &Value, new: &Value) -> Option<String> {
+        let join = |k: &str| if path.is_empty() { k.to_string() } else { format!("{path}.{k}") };
+        match (old, new) {
+            (Value::Object(a), Value::Object(b)) => {
+                let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                keys.into_iter().find_map(|k| walk(&join(k), a.get(k).unwrap_or(&Value::Null), b.get(k).unwrap_or(&Value::Null)))
+            }
+            (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a.iter().zip(b).enumerate().find_map(|(i, (x, y))| walk(&join(&i.to_string()), x, y)),
+            (a, b) if a == b => None,
+            (a, b) => Some(format!("`{}` changed: {} → {}", if path.is_empty() { "(all)" } else { path }, short(a), short(b))),
+        }
+    }
+    walk("", old, new)
+}
+
+/// A value shortened for one line.
+fn short(v: &Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() > 40 { s.chars().take(40).chain("…".chars()).collect() } else { s }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn canonical_json_ignores_key_order() {
+        let a: Value = serde_json::from_str(r#"{"b": 1, "a": {"y": [1, 2.5], "x": null}}"#).unwrap();
+        let b: Value = serde_json::from_str(r#"{"a": {"x": null, "y": [1, 2.5]}, "b": 1}"#).unwrap();
+        assert_eq!(canonical_json(&a), r#"{"a":{"x":null,"y":[1,2.5]},"b":1}"#);
+        assert_eq!(canonical_json(&a), canonical_json(&b));
+    }
+
+    #[test]
+    fn every_ingredient_changes_the_key() {
+        let p = json!({"spp": 16});
+        let f = [Hash::of(b"mesh")];
+        let i = [("scene".to_string(), Hash::of(b"k"))];
+        let base = stage_key("render", 1, &p, &f, &i);
+        assert_ne!(base, stage_key("rendr", 1, &p, &f, &i));
+        assert_ne!(base, stage_key("render", 2, &p, &f, &i));
+        assert_ne!(base, stage_key("render", 1, &json!({"spp": 17}), &f, &i));
+        assert_ne!(base, stage_key("render", 1, &p, &[Hash::of(b"mesh2")], &i));
+        assert_ne!(base, stage_key("render", 1, &p, &f, &[("scene".to_string(), Hash::of(b"k2"))]));
+        assert_ne!(base, stage_key("render", 1, &p, &f, &[("scen".to_string(), Hash::of(b"k"))]));
+    }
+
+    #[test]
+    fn key_is_stable_across_runs_and_machines() {
+        // A fixed value: if this changes, every user's cache is invalidated. Bump KEY_SCHEME
+        // deliberately instead.
+        let k = stage_key("render", 1, &json!({"spp": 16, "gain": 0.5}), &[], &[]);
+        assert_eq!(k.to_hex(), stage_key("render", 1, &json!({"gain": 0.5, "spp": 16}), &[], &[]).to_hex());
+        assert_eq!(k.short(), KEY_RENDER_SPP16.to_string());
+    }
+    const KEY_RENDER_SPP16: &str = "ad6ea291d9fd";
+
+    #[test]
+    fn first_difference_names_the_path() {
+        let d = first_difference(&json!({"a": {"b": 1, "c": 2}}), &json!({"a": {"b": 1, "c": 3}})).unwrap();
+        assert_eq!(d, "`a.c` changed: 2 → 3");
+        assert_eq!(first_difference(&json!([1]), &json!([1])), None);
+    }
+}

@@ -1,0 +1,149 @@
+//! Files embedded in a report: images, plots, HTML fragments and JSON tables, inlined so the
+//! report opens from disk with no server and no other file.
+
+use std::path::Path;
+
+use anyhow::Context as _;
+use base64::Engine as _;
+use serde::Serialize;
+
+/// One embedded file, ready for the template.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figure {
+    /// Its caption: the file's name (`render/report/spectrum.svg`).
+    pub name: String,
+    /// What the template shows.
+    pub body: Body,
+}
+
+/// A figure's content.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "type")]
+pub enum Body {
+    /// Inline SVG markup (from a stage or the manifest's `report.include`, trusted).
+    Svg {
+        /// The markup, with any XML prolog removed.
+        markup: String,
+    },
+    /// A PNG as a `data:` URI.
+    Png {
+        /// `data:image/png;base64,…`.
+        uri: String,
+    },
+    /// An HTML fragment, inlined as is.
+    Html {
+        /// The fragment.
+        markup: String,
+    },
+    /// A table from JSON: an array of objects (one row each) or one object (one row per key).
+    Table {
+        /// Column names.
+        columns: Vec<String>,
+        /// Cells, as text.
+        rows: Vec<Vec<String>>,
+    },
+    /// Other JSON, pretty-printed.
+    Json {
+        /// The pretty text.
+        text: String,
+    },
+}
+
+/// File types [`Figure::load`] embeds (by extension).
+pub const EXTENSIONS: &[&str] = &["svg", "png", "html", "json"];
+
+impl Figure {
+    /// Reads `path` and embeds it under caption `name`; `None` for a file type that is not
+    /// embedded.
+    pub fn load(name: &str, path: &Path) -> anyhow::Result<Option<Figure>> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let read_text = || std::fs::read_to_string(path).with_context(|| format!("reading {} for the report", path.display()));
+        let body = match ext {
+            "svg" => {
+                let text = read_text()?;
+                let markup = match text.find("<svg") {
+                    Some(at) => text[at..].to_string(),
+                    None => anyhow::bail!("{} has no <svg> element", path.display()),
+                };
+                Body::Svg { markup }
+            }
+            "png" => {
+                let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+                anyhow::ensure!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{} is not a PNG file", path.display());
+                Body::Png { uri: format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes)) }
+            }
+            "html" => Body::Html { markup: read_text()? },
+            "json" => {
+                let value: serde_json::Value = serde_json::from_str(&read_text()?).with_context(|| format!("{} is not JSON", path.display()))?;
+                table(&value).unwrap_or_else(|| Body::Json { text: serde_json::to_string_pretty(&value).expect("a Value serialises") })
+            }
+            _ => return Ok(None),
+        };
+        Ok(Some(Figure { name: name.to_string(), body }))
+    }
+}
+
+/// A JSON value as a table, when it has a table's shape.
+fn table(value: &serde_json::Value) -> Option<Body> {
+    use serde_json::Value;
+    let cell = |v: &Value| match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    match value {
+        Value::Array(rows) if !rows.is_empty() && rows.iter().all(Value::is_object) => {
+            let mut columns: Vec<String> = Vec::new();
+            for row in rows {
+                for k in row.as_object()?.keys() {
+                    if !columns.contains(k) {
+                        columns.push(k.clone());
+                    }
+                }
+            }
+            let rows = rows.iter().map(|r| columns.iter().map(|c| r.get(c).map(cell).unwrap_or_default()).collect()).collect();
+            Some(Body::Table { columns, rows })
+        }
+        Value::Object(map) if map.values().all(|v| !v.is_object() && !v.is_array()) => {
+            Some(Body::Table { columns: vec!["name".into(), "value".into()], rows: map.iter().map(|(k, v)| vec![k.clone(), cell(v)]).collect() })
+        }
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, bytes: &[u8]) -> (tempfile::TempDir, std::path::PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).unwrap();
+        (dir, p)
+    }
+
+    #[test]
+    fn json_rows_become_a_table() {
+        let (_d, p) = write("t.json", br#"[{"spp": 4, "error": 0.5}, {"spp": 16, "note": "ok"}]"#);
+        let f = Figure::load("t", &p).unwrap().unwrap();
+        assert_eq!(f.body, Body::Table { columns: vec!["error".into(), "spp".into(), "note".into()], rows: vec![vec!["0.5".into(), "4".into(), "".into()], vec!["".into(), "16".into(), "ok".into()]] });
+    }
+
+    #[test]
+    fn a_real_png_is_inlined_and_a_fake_one_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.png");
+        image::RgbImage::from_pixel(2, 2, image::Rgb([255, 0, 0])).save(&p).unwrap();
+        let Body::Png { uri } = Figure::load("a", &p).unwrap().unwrap().body else { panic!("not a PNG body") };
+        assert!(uri.starts_with("data:image/png;base64,iVBORw0KGgo"));
+        let (_d, fake) = write("b.png", b"GIF89a");
+        assert!(Figure::load("b", &fake).is_err());
+    }
+
+    #[test]
+    fn svg_prolog_is_dropped_and_other_types_skipped() {
+        let (_d, p) = write("p.svg", b"<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>");
+        assert!(matches!(Figure::load("p", &p).unwrap().unwrap().body, Body::Svg { markup } if markup.starts_with("<svg")));
+        let (_d, t) = write("x.txt", b"hi");
+        assert_eq!(Figure::load("x", &t).unwrap(), None);
+    }
+}

@@ -1,0 +1,188 @@
+//! The `report` stage: one per experiment, planned after every other stage of the
+//! experiment and depending on all of them; writes `report.html` and `summary.json`
+//! (see [`crate::report`]). `photomatch run` copies both to `reports/<experiment>/` and
+//! prints where they are.
+//!
+//! # How a stage contributes to the report
+//!
+//! Write a file under `report/` in the stage's output directory:
+//!
+//! - `report/NAME.svg`: a plot, inlined;
+//! - `report/NAME.png`: an image, inlined as a `data:` URI;
+//! - `report/NAME.html`: an HTML fragment, inlined as is;
+//! - `report/NAME.json`: an array of objects (a table, one row each), an object of scalars
+//!   (a two-column table) or other JSON (shown pretty-printed).
+//!
+//! They appear under "Figures" in stage order, captioned `LABEL: report/NAME.EXT`. Every
+//! scalar the stage records with `StageContext::set_meta` appears under "Metrics", and, in a
+//! sweep, as a column `role.name` of the sweep table. Files listed in the manifest's
+//! `report.include` come first.
+//!
+//! The executor adds `photomatch.key` and `photomatch.seconds` to every input artifact's
+//! metadata (the input's stage key and the wall time of the run that made it); the report's
+//! stage table shows them.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use super::PlannedVariant;
+use crate::dag::{META_KEY, META_SECONDS, NodeId, PlanBuilder};
+use crate::manifest::Experiment;
+use crate::report::{Figure, ReportData, StageRow, SweepTable};
+use crate::stage::{Artifact, Stage, StageContext};
+
+/// The report stage's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReportParams {
+    /// The experiment's name.
+    pub experiment: String,
+    /// The heading.
+    pub title: String,
+    /// What the experiment is for.
+    pub description: Option<String>,
+    /// The stages reported on, in plan order: `(input role = node label, kind)`.
+    pub stages: Vec<(String, String)>,
+    /// The sweep: swept paths and, per point, its values and its nodes by role.
+    pub sweep: Option<SweepParams>,
+    /// Captions of the manifest's `report.include` files (the files are `Stage::files`).
+    pub includes: Vec<String>,
+}
+
+/// The sweep as the report needs it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepParams {
+    /// The swept paths.
+    pub paths: Vec<String>,
+    /// One entry per point.
+    pub points: Vec<SweepPoint>,
+}
+
+/// One sweep point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// The values, in the order of `paths`.
+    pub values: Vec<serde_json::Value>,
+    /// The variant's nodes: role → input role of the report (node label).
+    pub roles: BTreeMap<String, String>,
+}
+
+/// The report stage.
+#[derive(Debug, Clone)]
+pub struct ReportStage {
+    params: ReportParams,
+    includes: Vec<PathBuf>,
+}
+
+/// Plans the report of `exp`, depending on every node its variants planned.
+pub fn plan(exp: &Experiment, variants: &[PlannedVariant], builder: &mut PlanBuilder) -> anyhow::Result<NodeId> {
+    let mut ids: Vec<NodeId> = variants.iter().flat_map(|v| v.nodes.values().copied()).collect();
+    ids.sort();
+    ids.dedup();
+    let label = |id: NodeId| builder.nodes()[id.0].label.clone();
+    let stages = ids.iter().map(|&id| (label(id), builder.nodes()[id.0].stage.kind().to_string())).collect();
+    let sweep = exp.manifest.sweep.as_ref().filter(|s| !s.params.is_empty()).map(|s| SweepParams {
+        paths: s.params.iter().map(|p| p.path.value.clone()).collect(),
+        points: variants
+            .iter()
+            .map(|v| SweepPoint { values: v.point.values.iter().map(|(_, x)| x.clone()).collect(), roles: v.nodes.iter().map(|(role, &id)| (role.clone(), label(id))).collect() })
+            .collect(),
+    });
+    let report = exp.manifest.report.clone().unwrap_or_default();
+    let params = ReportParams {
+        experiment: exp.name.clone(),
+        title: report.title.clone().unwrap_or_else(|| exp.name.clone()),
+        description: exp.manifest.description.clone(),
+        stages,
+        sweep,
+        includes: report.include.iter().map(|p| p.value.display().to_string()).collect(),
+    };
+    let includes = report.include.iter().map(|p| exp.dir.join(&p.value)).collect();
+    let deps: Vec<(String, NodeId)> = ids.iter().map(|&id| (label(id), id)).collect();
+    let deps = deps.iter().map(|(role, id)| (role.as_str(), *id)).collect();
+    Ok(builder.add(format!("{}/report", exp.name), Box::new(ReportStage { params, includes }), deps))
+}
+
+impl Stage for ReportStage {
+    fn kind(&self) -> &'static str {
+        "report"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("report parameters serialise")
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        self.includes.clone()
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
+        let p = &self.params;
+        let mut figures = Vec::new();
+        for (name, path) in p.includes.iter().zip(&self.includes) {
+            figures.extend(Figure::load(name, path)?);
+        }
+        let mut stages = Vec::with_capacity(p.stages.len());
+        for (role, kind) in &p.stages {
+            let input = ctx.input(role)?;
+            for (name, path) in input.files.iter().filter(|(n, _)| n.starts_with("report/")) {
+                figures.extend(Figure::load(&format!("{role}: {name}"), path)?);
+            }
+            stages.push(StageRow {
+                label: role.clone(),
+                kind: kind.clone(),
+                key: input.meta.get(META_KEY).and_then(|k| k.as_str()).map_or_else(String::new, |k| k.chars().take(12).collect()),
+                seconds: input.meta.get(META_SECONDS).and_then(serde_json::Value::as_f64).unwrap_or(0.0),
+                metrics: metrics(input),
+            });
+        }
+        let sweep = p.sweep.as_ref().map(|s| sweep_table(s, ctx.inputs()));
+        let data = ReportData { experiment: p.experiment.clone(), title: p.title.clone(), description: p.description.clone(), stages, sweep, figures };
+        std::fs::write(ctx.out_dir().join("report.html"), crate::report::render_html(&data)?)?;
+        ctx.write_json("summary.json", &data)?;
+        ctx.set_meta("figures", data.figures.len());
+        Ok(())
+    }
+}
+
+/// A stage's scalar metadata as `(name, text)`, without the executor's own entries.
+fn metrics(a: &Artifact) -> Vec<(String, String)> {
+    a.meta
+        .iter()
+        .filter(|(k, v)| !k.starts_with("photomatch.") && !v.is_object() && !v.is_array())
+        .map(|(k, v)| (k.clone(), v.as_str().map_or_else(|| v.to_string(), str::to_string)))
+        .collect()
+}
+
+/// One row per sweep point: the swept values, then each `role.metric` of its stages.
+fn sweep_table(s: &SweepParams, inputs: &BTreeMap<String, Artifact>) -> SweepTable {
+    let per_point: Vec<BTreeMap<String, String>> = s
+        .points
+        .iter()
+        .map(|pt| {
+            pt.roles
+                .iter()
+                .filter_map(|(role, label)| inputs.get(label).map(|a| (role, a)))
+                .flat_map(|(role, a)| metrics(a).into_iter().map(move |(k, v)| (format!("{role}.{k}"), v)))
+                .collect()
+        })
+        .collect();
+    let mut metric_columns: Vec<String> = per_point.iter().flat_map(|m| m.keys().cloned()).collect();
+    metric_columns.sort();
+    metric_columns.dedup();
+    let rows = s
+        .points
+        .iter()
+        .zip(&per_point)
+        .map(|(pt, m)| {
+            let swept = pt.values.iter().map(|v| v.as_str().map_or_else(|| v.to_string(), str::to_string));
+            swept.chain(metric_columns.iter().map(|c| m.get(c).cloned().unwrap_or_default())).collect()
+        })
+        .collect();
+    SweepTable { columns: s.paths.iter().cloned().chain(metric_columns).collect(), rows }
+}
