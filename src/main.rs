@@ -1,1 +1,7 @@
-fn main() {}
+//! The `photomatch` command line; see `photomatch --help`.
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

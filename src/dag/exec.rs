@@ -88,6 +88,7 @@ pub struct Outcome {
     /// The stage key (hex), when it could be computed.
     pub key: Option<Hash>,
     /// What happened.
+    #[serde(flatten)]
     pub state: State,
     /// Wall time of the run now, or of the run that made the cached record.
     pub seconds: f64,

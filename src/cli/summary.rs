@@ -1,0 +1,85 @@
+//! The end-of-run summary: one screen for people, JSON for machines.
+
+use std::path::PathBuf;
+
+use photomatch::dag::{Outcome, State};
+use serde::Serialize;
+
+/// Where an experiment's report is.
+#[derive(Debug, Serialize)]
+pub struct ReportPaths {
+    /// The experiment.
+    pub experiment: String,
+    /// `report.html`.
+    pub html: PathBuf,
+    /// `summary.json`.
+    pub summary: PathBuf,
+}
+
+/// Counts, timing, every stage's outcome, report paths.
+#[derive(Debug, Serialize)]
+pub struct Summary<'a> {
+    /// Stages that ran.
+    pub ran: usize,
+    /// Stages reused from the cache.
+    pub cached: usize,
+    /// Stages that failed.
+    pub failed: usize,
+    /// Stages not run because an input failed.
+    pub skipped: usize,
+    /// Stages a dry run would run.
+    pub would_run: usize,
+    /// Wall time of the whole command, seconds.
+    pub wall_seconds: f64,
+    /// Every stage.
+    pub stages: &'a [Outcome],
+    /// The reports.
+    pub reports: Vec<ReportPaths>,
+}
+
+impl<'a> Summary<'a> {
+    /// Counts the outcomes.
+    pub fn new(stages: &'a [Outcome], reports: Vec<ReportPaths>, wall_seconds: f64) -> Self {
+        let count = |f: fn(&State) -> bool| stages.iter().filter(|o| f(&o.state)).count();
+        Summary {
+            ran: count(|s| matches!(s, State::Ran)),
+            cached: count(|s| matches!(s, State::Cached)),
+            failed: count(|s| matches!(s, State::Failed { .. })),
+            skipped: count(|s| matches!(s, State::Skipped { .. })),
+            would_run: count(|s| matches!(s, State::WouldRun(_))),
+            wall_seconds,
+            stages,
+            reports,
+        }
+    }
+
+    /// The one-screen text: what would run (dry run), failures with their logs, counts,
+    /// report paths.
+    pub fn screen(&self, outcomes: &[Outcome]) -> String {
+        let mut s = String::new();
+        for o in outcomes {
+            match &o.state {
+                State::WouldRun(why) => s += &format!("would run  {}  ({why})\n", o.label),
+                State::Failed { error, log } => {
+                    s += &format!("FAILED  {}: {error}\n", o.label);
+                    if let Some(log) = log {
+                        s += &format!("        log: {}\n", log.display());
+                    }
+                }
+                _ => {}
+            }
+        }
+        if self.skipped > 0 {
+            s += &format!("{} stages skipped because an input failed\n", self.skipped);
+        }
+        s += &format!("{} stages: {} ran, {} cached, {} failed", outcomes.len(), self.ran, self.cached, self.failed);
+        if self.would_run > 0 {
+            s += &format!(", {} would run", self.would_run);
+        }
+        s += &format!(" in {:.2} s\n", self.wall_seconds);
+        for r in &self.reports {
+            s += &format!("report: {}\n", r.html.display());
+        }
+        s
+    }
+}
