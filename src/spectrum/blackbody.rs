@@ -29,6 +29,12 @@ pub fn planck(lambda: Nm, t: Kelvin) -> f64 {
     per_m * 1e-9
 }
 
+/// The Stefan–Boltzmann constant σ = 2π⁵k⁴/(15 h³ c²) (W m⁻² K⁻⁴): a blackbody's
+/// radiance integrated over all wavelengths is σT⁴/π.
+pub fn stefan_boltzmann() -> f64 {
+    2.0 * std::f64::consts::PI.powi(5) * BOLTZMANN_K.powi(4) / (15.0 * PLANCK_H.powi(3) * LIGHT_C.powi(2))
+}
+
 /// Wien's displacement law: the wavelength (nm) where Planck's L_λ peaks, b/T with
 /// b = 2.897771955e-3 m K (CODATA 2018).
 pub fn wien_peak(t: Kelvin) -> Nm {
@@ -83,15 +89,14 @@ mod tests {
     }
 
     #[test]
-    fn stefan_boltzmann() {
-        // ∫ L_λ dλ = σT⁴/π, σ = 2π⁵k⁴/(15 h³ c²).
+    fn planck_integrates_to_stefan_boltzmann() {
+        // ∫ L_λ dλ = σT⁴/π.
         let t = 3000.0;
-        let sigma = 2.0 * std::f64::consts::PI.powi(5) * BOLTZMANN_K.powi(4) / (15.0 * PLANCK_H.powi(3) * LIGHT_C.powi(2));
         // A geometric grid (step 0.05 %) from 10 nm to 1 cm: the tails beyond are < 1e-9.
         let grid = (0..27_650).map(|i| 10.0 * 1.0005f64.powi(i)).collect();
         let s = Spectrum::from_fn(grid, Outside::Zero, |l| planck(l, t)).unwrap();
         let total = integrate(&s, 0.0, 1e8);
-        let expect = sigma * t.powi(4) / std::f64::consts::PI;
+        let expect = stefan_boltzmann() * t.powi(4) / std::f64::consts::PI;
         assert!((total / expect - 1.0).abs() < 1e-5, "{total} vs {expect}");
     }
 

@@ -10,6 +10,8 @@
 //! - [`blackbody`]: Planck's law (SI-2019) and CIE A's closed form.
 //! - [`integrate`]: exact ∫ of products of piecewise-linear spectra on their union grid.
 //! - [`xyz`]: spectrum → XYZ, reflective (Y = 100 for white) or emissive (Y in cd/m²).
+//! - [`lab`]: CIELAB, ΔE76, CIEDE2000; [`rgb`]: Bradford, linear and encoded sRGB.
+//! - [`photometry`]: luminous ↔ radiant, in-band efficacy, Lambertian emitters.
 //!
 //! # For a renderer: the two transport representations
 //! Both turn "the spectra met along a path" into K sensor values (XYZ with x̄ȳz̄, or raw
@@ -39,6 +41,9 @@ pub mod cie;
 pub mod csv;
 pub mod hero;
 pub mod integrate;
+pub mod lab;
+pub mod photometry;
+pub mod rgb;
 mod sensitivity;
 mod tabulated;
 pub mod xyz;
@@ -46,6 +51,7 @@ pub mod xyz;
 pub use bins::BoxBins;
 pub use cie::{ChartSet, Observer};
 pub use hero::{HeroSample, WavelengthSampler};
+pub use lab::Lab;
 pub use sensitivity::Sensitivities;
 pub use tabulated::{Nm, Outside, Spectrum, SpectrumError};
 pub use xyz::Xyz;
