@@ -1,8 +1,37 @@
-//! The `study` section of a manifest (schema being built; see the owning issue).
+//! The `spectral_resolution:` section: a study of the N-bin representation's colour error and
+//! cost (physics notes §7).
+//!
+//! ```yaml
+//! spectral_resolution:
+//!   chart: ohta                 # or babelcolor: the embedded ColorChecker Classic set
+//!   observer: cie1931_2deg      # or cie1964_10deg (default cie1931_2deg)
+//!   illuminants: [a, d65]       # names in `spectra:`
+//!   bins: [3, 6, 9, 16, 32, 81]
+//!   ranges: [[380, 780], [400, 700]]
+//! ```
 
 use serde::{Deserialize, Serialize};
+use serde_saphyr::Spanned;
 
-/// Placeholder until the section is built.
+use crate::spectrum::{ChartSet, Observer};
+
+fn default_observer() -> Observer {
+    Observer::Cie1931TwoDegree
+}
+
+/// What to study: every illuminant × range × bin count.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct SpectralResolutionSection {}
+pub struct SpectralResolutionSection {
+    /// The reflectance set (24 patches).
+    pub chart: ChartSet,
+    /// The standard observer.
+    #[serde(default = "default_observer")]
+    pub observer: Observer,
+    /// Illuminants, by their names in the manifest's `spectra:` section.
+    pub illuminants: Vec<Spanned<String>>,
+    /// Bin counts N to try (each ≥ 1).
+    pub bins: Vec<Spanned<usize>>,
+    /// Wavelength ranges `[lo, hi]` nm the bins cover.
+    pub ranges: Vec<Spanned<[f64; 2]>>,
+}

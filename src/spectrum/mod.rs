@@ -43,6 +43,7 @@ pub mod hero;
 pub mod integrate;
 pub mod lab;
 pub mod photometry;
+pub mod resolution;
 pub mod rgb;
 mod sensitivity;
 mod tabulated;

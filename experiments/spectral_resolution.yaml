@@ -1,0 +1,15 @@
+version: 1
+description: >
+  How many box bins does spectral transport need? Mean and max CIEDE2000 of the 24
+  ColorChecker Classic patches (N. Ohta) rendered with N box bins against exact integration,
+  under CIE illuminant A (closed form) and D65, for bins over 380–780 nm and 400–700 nm,
+  with the measured cost of carrying N bins along a path (physics notes §7).
+spectra:
+  A: cie_a_closed_form
+  D65: {cie: D65}
+spectral_resolution:
+  chart: ohta
+  observer: cie1931_2deg
+  illuminants: [A, D65]
+  bins: [3, 6, 9, 16, 32, 81]
+  ranges: [[380, 780], [400, 700]]
