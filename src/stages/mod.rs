@@ -8,6 +8,8 @@
 
 pub mod report;
 
+pub mod spectral_resolution;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -53,7 +55,7 @@ pub type PlanFn = fn(&mut Planner) -> anyhow::Result<()>;
 
 /// Every stage module's planner, in dependency order (a planner may use what earlier ones
 /// added to `Planner::planned`).
-pub const PLANNERS: &[PlanFn] = &[];
+pub const PLANNERS: &[PlanFn] = &[spectral_resolution::plan];
 
 /// Plans every stage one manifest (variant) asks for.
 pub fn plan(manifest: &Manifest, dir: &Path, experiment: &str, builder: &mut PlanBuilder) -> anyhow::Result<BTreeMap<String, NodeId>> {
