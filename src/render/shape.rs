@@ -1,0 +1,77 @@
+//! The shapes a scene is made of, behind one type the BVH and the lights share.
+
+use glam::DVec3;
+
+use super::ray::{ErrorPoint, Ray};
+use super::sphere::Sphere;
+use super::triangle::Triangle;
+
+/// A triangle or an analytic sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// A planar triangle.
+    Triangle(Triangle),
+    /// A sphere.
+    Sphere(Sphere),
+}
+
+/// A surface point: where, with what error, and the front-side geometric normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Position and error bound.
+    pub p: ErrorPoint,
+    /// Unit geometric normal of the shape's front side.
+    pub n: DVec3,
+}
+
+impl Shape {
+    /// Surface area.
+    pub fn area(&self) -> f64 {
+        match self {
+            Shape::Triangle(t) => t.area(),
+            Shape::Sphere(s) => s.area(),
+        }
+    }
+
+    /// The nearest hit with 0 < t < `ray.t_max`: its t and surface point.
+    pub fn intersect(&self, ray: &Ray) -> Option<(f64, SurfacePoint)> {
+        match self {
+            Shape::Triangle(tri) => {
+                let h = tri.intersect(ray)?;
+                Some((h.t, SurfacePoint { p: tri.point(h.b), n: tri.normal() }))
+            }
+            Shape::Sphere(s) => {
+                let t = s.intersect(ray)?;
+                let p = s.project(ray.at(t));
+                Some((t, SurfacePoint { n: s.normal(p.p), p }))
+            }
+        }
+    }
+
+    /// Only the ray parameter of the nearest hit (cheaper; for traversal and shadow rays).
+    pub fn intersect_t(&self, ray: &Ray) -> Option<f64> {
+        match self {
+            Shape::Triangle(tri) => tri.intersect(ray).map(|h| h.t),
+            Shape::Sphere(s) => s.intersect(ray),
+        }
+    }
+
+    /// A point uniformly distributed over the area (pdf 1/area).
+    pub fn sample(&self, u: [f64; 2]) -> SurfacePoint {
+        match self {
+            Shape::Triangle(t) => SurfacePoint { p: t.sample(u), n: t.normal() },
+            Shape::Sphere(s) => {
+                let p = s.sample(u);
+                SurfacePoint { n: s.normal(p.p), p }
+            }
+        }
+    }
+
+    /// Axis-aligned bounds (min, max).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        match self {
+            Shape::Triangle(t) => (t.p[0].min(t.p[1]).min(t.p[2]), t.p[0].max(t.p[1]).max(t.p[2])),
+            Shape::Sphere(s) => (s.center - s.radius, s.center + s.radius),
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! Triangles: pbrt-v4's watertight ray–triangle test (Woop, Benthin & Wald 2013, "Watertight
+//! ray/triangle intersection"; pbrt-v4 §6.5.3) and uniform area sampling.
+
+use glam::DVec3;
+
+use super::ray::{ErrorPoint, Ray, difference_of_products, gamma};
+
+/// A triangle with vertices p0, p1, p2. Its front side is the one `(p1−p0)×(p2−p0)` points to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triangle {
+    /// The vertices, counter-clockwise seen from the front.
+    pub p: [DVec3; 3],
+}
+
+/// Where a ray meets a triangle: barycentrics (b0, b1, b2) of p0, p1, p2 and the ray
+/// parameter t.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    /// Barycentric weights, summing to 1.
+    pub b: [f64; 3],
+    /// The ray parameter of the hit.
+    pub t: f64,
+}
+
+impl Triangle {
+    /// |(p1−p0)×(p2−p0)| / 2.
+    pub fn area(&self) -> f64 {
+        0.5 * (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).length()
+    }
+
+    /// The unit normal of the front side.
+    pub fn normal(&self) -> DVec3 {
+        (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).normalize()
+    }
+
+    /// The point with barycentrics `b` and its error bound, γ₇ Σ|bᵢ pᵢ| (pbrt-v4 eq. 6.30).
+    pub fn point(&self, b: [f64; 3]) -> ErrorPoint {
+        let terms = [self.p[0] * b[0], self.p[1] * b[1], self.p[2] * b[2]];
+        let p = terms[0] + terms[1] + terms[2];
+        let error = (terms[0].abs() + terms[1].abs() + terms[2].abs()) * gamma(7);
+        ErrorPoint { p, error }
+    }
+
+    /// The first hit with 0 < t < `ray.t_max`, or `None`. Rays through a shared edge or
+    /// vertex hit at least one of the triangles sharing it: the edge functions are computed
+    /// with the exact sign, identically for both triangles.
+    pub fn intersect(&self, ray: &Ray) -> Option<TriangleHit> {
+        let [p0, p1, p2] = self.p;
+        if (p2 - p0).cross(p1 - p0).length_squared() == 0.0 {
+            return None;
+        }
+        // Translate to the ray origin, permute so that the ray's largest axis is z, and
+        // shear so the ray points along +z.
+        let kz = ray.d.abs().max_position();
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
+        let permute = |v: DVec3| DVec3::new(v[kx], v[ky], v[kz]);
+        let d = permute(ray.d);
+        let (sx, sy, sz) = (-d.x / d.z, -d.y / d.z, 1.0 / d.z);
+        let shear = |p: DVec3| {
+            let q = permute(p - ray.o);
+            DVec3::new(q.x + sx * q.z, q.y + sy * q.z, q.z)
+        };
+        let (mut p0t, mut p1t, mut p2t) = (shear(p0), shear(p1), shear(p2));
+        // Edge functions: twice the signed areas of the sub-triangles opposite each vertex.
+        let e0 = difference_of_products(p1t.x, p2t.y, p1t.y, p2t.x);
+        let e1 = difference_of_products(p2t.x, p0t.y, p2t.y, p0t.x);
+        let e2 = difference_of_products(p0t.x, p1t.y, p0t.y, p1t.x);
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
+        if det == 0.0 {
+            return None;
+        }
+        p0t.z *= sz;
+        p1t.z *= sz;
+        p2t.z *= sz;
+        let t_scaled = e0 * p0t.z + e1 * p1t.z + e2 * p2t.z;
+        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < ray.t_max * det) {
+            return None;
+        }
+        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > ray.t_max * det) {
+            return None;
+        }
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        // t must be conservatively positive (pbrt-v4 §6.8.7).
+        let max_zt = p0t.z.abs().max(p1t.z.abs()).max(p2t.z.abs());
+        let max_xt = p0t.x.abs().max(p1t.x.abs()).max(p2t.x.abs());
+        let max_yt = p0t.y.abs().max(p1t.y.abs()).max(p2t.y.abs());
+        let delta_z = gamma(3) * max_zt;
+        let delta_x = gamma(5) * (max_xt + max_zt);
+        let delta_y = gamma(5) * (max_yt + max_zt);
+        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        if t <= delta_t {
+            return None;
+        }
+        Some(TriangleHit { b: [e0 * inv_det, e1 * inv_det, e2 * inv_det], t })
+    }
+
+    /// A point distributed uniformly over the area (pdf 1/A), from u ∈ [0,1)² with pbrt-v4's
+    /// area-preserving map (`SampleUniformTriangle`, after Heitz 2019).
+    pub fn sample(&self, u: [f64; 2]) -> ErrorPoint {
+        let (b0, b1) = if u[0] < u[1] {
+            let b0 = u[0] / 2.0;
+            (b0, u[1] - b0)
+        } else {
+            let b1 = u[1] / 2.0;
+            (u[0] - b1, b1)
+        };
+        self.point([b0, b1, 1.0 - b0 - b1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tri() -> Triangle {
+        Triangle { p: [DVec3::ZERO, DVec3::X, DVec3::Y] }
+    }
+
+    #[test]
+    fn hits_inside_misses_outside_and_reports_barycentrics() {
+        let r = Ray::new(DVec3::new(0.25, 0.25, 1.0), -DVec3::Z);
+        let h = tri().intersect(&r).unwrap();
+        assert!((h.t - 1.0).abs() < 1e-15);
+        assert!((h.b[0] - 0.5).abs() < 1e-15 && (h.b[1] - 0.25).abs() < 1e-15);
+        assert!(tri().intersect(&Ray::new(DVec3::new(0.75, 0.75, 1.0), -DVec3::Z)).is_none());
+        // Behind the origin, beyond t_max, and from the back side.
+        assert!(tri().intersect(&Ray::new(DVec3::new(0.25, 0.25, 1.0), DVec3::Z)).is_none());
+        assert!(tri().intersect(&Ray { t_max: 0.5, ..r }).is_none());
+        assert!(tri().intersect(&Ray::new(DVec3::new(0.25, 0.25, -1.0), DVec3::Z)).is_some());
+    }
+
+    #[test]
+    fn degenerate_triangles_are_never_hit() {
+        let t = Triangle { p: [DVec3::ZERO, DVec3::X, DVec3::X * 2.0] };
+        assert!(t.intersect(&Ray::new(DVec3::new(0.5, 0.0, 1.0), -DVec3::Z)).is_none());
+    }
+
+    #[test]
+    fn sampled_points_lie_on_the_triangle() {
+        for i in 0..100 {
+            let u = [(i as f64 * 0.618034) % 1.0, (i as f64 * 0.414214) % 1.0];
+            let p = tri().sample(u).p;
+            assert!(p.x >= 0.0 && p.y >= 0.0 && p.x + p.y <= 1.0 + 1e-15 && p.z == 0.0);
+        }
+    }
+}
