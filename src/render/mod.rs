@@ -2,7 +2,14 @@
 //! sampling, transport and film. It knows nothing of manifests or the cache.
 
 pub mod bvh;
+pub mod camera;
+pub mod lambertian;
+pub mod light;
+#[cfg(test)]
+pub(crate) mod chi2;
 pub mod ray;
+pub mod sampler;
+pub mod sampling;
 pub mod shape;
 pub mod sphere;
 pub mod triangle;
