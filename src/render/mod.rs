@@ -3,6 +3,8 @@
 
 pub mod bvh;
 pub mod camera;
+pub mod film;
+pub mod integrator;
 pub mod lambertian;
 pub mod light;
 #[cfg(test)]
@@ -10,6 +12,8 @@ pub(crate) mod chi2;
 pub mod ray;
 pub mod sampler;
 pub mod sampling;
+pub mod scene;
 pub mod shape;
+pub mod spectral;
 pub mod sphere;
 pub mod triangle;

@@ -1,0 +1,262 @@
+//! Unidirectional path tracing (Kajiya 1986) with next-event estimation on area lights,
+//! multiple importance sampling by the power heuristic (Veach & Guibas 1995), and Russian
+//! roulette. Depth counts path segments, as Mitsuba does: depth 1 sees emitters directly,
+//! depth 2 adds direct lighting.
+//!
+//! Per bounce, with throughput β (N spectral values) and ω_o = −ray direction:
+//!
+//! ```text
+//!   L += β · L_e(x, ω_o) · w_bsdf            (emitter hit by a BSDF-sampled ray)
+//!   L += β · R/π · |cosθ_i| · L_e(y) · w_light / (P(light) p_ω(y))     (NEE)
+//!   β *= R                                   (cosine sampling: f cos / p = R exactly)
+//! ```
+//!
+//! with w the power heuristic between p_ω,light = P(light) p_A d²/|cosθ_y| and
+//! p_ω,bsdf = |cosθ_i|/π. A sample whose value is not finite contributes zero and is counted.
+
+use glam::DVec3;
+
+use super::lambertian;
+use super::light::{area_pdf, sample_area};
+use super::ray::{Frame, Ray, spawn_ray, spawn_ray_to};
+use super::sampler::{PixelSampler, set_bounce};
+use super::sampling::power_heuristic;
+use super::scene::{Prepared, Scene};
+use super::spectral::{PathLambdas, SpectralSetup};
+
+/// Which estimators of direct light are combined.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// BSDF sampling and light sampling, weighted by the power heuristic.
+    Mis,
+    /// BSDF sampling only (emitters are found by chance).
+    Bsdf,
+    /// Light sampling only (emitters hit by BSDF rays after the first segment count zero).
+    Light,
+}
+
+/// Transport settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transport {
+    /// Maximum number of path segments (≥ 1).
+    pub max_depth: u32,
+    /// Russian roulette starts after this many segments.
+    pub rr_depth: u32,
+    /// Estimator combination.
+    pub strategy: Strategy,
+}
+
+/// Event counts of a render; integer sums, so independent of thread scheduling.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Counters {
+    /// Camera paths traced.
+    pub paths: u64,
+    /// Rays cast (closest-hit and shadow).
+    pub rays: u64,
+    /// Samples whose value was not finite and which contributed zero.
+    pub invalid: u64,
+}
+
+impl Counters {
+    /// Component-wise sum.
+    pub fn add(&mut self, o: &Counters) {
+        self.paths += o.paths;
+        self.rays += o.rays;
+        self.invalid += o.invalid;
+    }
+}
+
+/// Everything one path needs, borrowed.
+pub struct PathTracer<'a, const N: usize, const K: usize> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Its spectra in the setup's representation.
+    pub prepared: &'a Prepared<N>,
+    /// Representation and sensor.
+    pub setup: &'a SpectralSetup<N, K>,
+    /// Depths and strategy.
+    pub transport: Transport,
+}
+
+fn is_finite<const N: usize>(v: &[f64; N]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
+    /// The radiance (N carried values) arriving along `ray`, estimated with the sampler's
+    /// dimensions from set 2 on.
+    pub fn radiance(&self, mut ray: Ray, lambdas: &PathLambdas, sampler: &PixelSampler, counters: &mut Counters) -> [f64; N] {
+        let (scene, t) = (self.scene, self.transport);
+        let mut l = [0.0; N];
+        let mut beta = [1.0; N];
+        // Solid-angle pdf of the BSDF sample that produced `ray` (none for the camera ray).
+        let mut bsdf_pdf: Option<f64> = None;
+        let mut depth = 0;
+        loop {
+            counters.rays += 1;
+            let Some(hit) = scene.bvh.intersect(&ray) else { break };
+            depth += 1;
+            let wo = -ray.d.normalize();
+            let shape = hit.shape as usize;
+            if let Some(li) = scene.light_of[shape] {
+                let light = &scene.lights[li as usize];
+                if light.emits_towards(hit.point.n, wo) {
+                    let w = match (bsdf_pdf, t.strategy) {
+                        (None, _) | (Some(_), Strategy::Bsdf) => 1.0,
+                        (Some(_), Strategy::Light) => 0.0,
+                        (Some(p), Strategy::Mis) => {
+                            let pl = scene.chooser.pmf(li as usize) * area_pdf(&scene.shapes[shape], &ray, hit.t, hit.point.n);
+                            power_heuristic(p, pl)
+                        }
+                    };
+                    if w > 0.0 {
+                        let le = self.setup.eval(&self.prepared.radiance[light.radiance as usize], lambdas);
+                        for j in 0..N {
+                            l[j] += beta[j] * le[j] * w;
+                        }
+                    }
+                }
+            }
+            if depth >= t.max_depth {
+                break;
+            }
+            // Shading frame on the side ω_o arrives from (the BRDF is two-sided).
+            let n = if hit.point.n.dot(wo) < 0.0 { -hit.point.n } else { hit.point.n };
+            let frame = Frame::from_z(n);
+            let wo_local = frame.to_local(wo);
+            let r = self.setup.eval(&self.prepared.reflectance[scene.material_of[shape] as usize], lambdas);
+            let bounce = depth - 1;
+            let [u_light, u_lx, u_ly, _] = sampler.get4(set_bounce(bounce));
+            let [u_bx, u_by, u_rr, _] = sampler.get4(set_bounce(bounce) + 1);
+
+            if t.strategy != Strategy::Bsdf
+                && let Some((li, pmf)) = scene.chooser.choose(u_light)
+            {
+                let light = &scene.lights[li];
+                let lshape = &scene.shapes[light.shape as usize];
+                if let Some(ls) = sample_area(lshape, hit.point.p.p, [u_lx, u_ly]) {
+                    let wi_local = frame.to_local(ls.wi);
+                    let f = lambertian::f_over_reflectance(wo_local, wi_local) * wi_local.z;
+                    if f > 0.0 && light.emits_towards(ls.point.n, -ls.wi) {
+                        counters.rays += 1;
+                        if !scene.bvh.occluded(&spawn_ray_to(&hit.point.p, n, &ls.point.p, ls.point.n)) {
+                            let pl = pmf * ls.pdf;
+                            let w = if t.strategy == Strategy::Mis { power_heuristic(pl, lambertian::pdf(wo_local, wi_local)) } else { 1.0 };
+                            let le = self.setup.eval(&self.prepared.radiance[light.radiance as usize], lambdas);
+                            let k = f * w / pl;
+                            for j in 0..N {
+                                l[j] += beta[j] * r[j] * le[j] * k;
+                            }
+                        }
+                    }
+                }
+            }
+
+            let Some(wi_local) = lambertian::sample(wo_local, [u_bx, u_by]) else { break };
+            for j in 0..N {
+                beta[j] *= r[j];
+            }
+            bsdf_pdf = Some(lambertian::pdf(wo_local, wi_local));
+            if depth >= t.rr_depth {
+                let q = beta.iter().copied().fold(0.0, f64::max).min(0.95);
+                if u_rr >= q {
+                    break;
+                }
+                for b in &mut beta {
+                    *b /= q;
+                }
+            }
+            if !is_finite(&beta) {
+                counters.invalid += 1;
+                break;
+            }
+            let wi: DVec3 = frame.to_world(wi_local);
+            ray = spawn_ray(&hit.point.p, n, wi);
+        }
+        if is_finite(&l) {
+            l
+        } else {
+            counters.invalid += 1;
+            [0.0; N]
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::render::camera::Camera;
+    use crate::render::film::{Film, Sampling, render};
+    use crate::render::scene::{Emitter, SceneBuilder};
+    use crate::render::shape::Shape;
+    use crate::render::spectral::Representation;
+    use crate::render::sphere::Sphere;
+    use crate::spectrum::{BoxBins, Outside, Spectrum, WavelengthSampler};
+
+    pub(crate) fn flat(v: f64) -> Spectrum {
+        Spectrum::new(vec![400.0, 700.0], vec![v, v], Outside::Zero).unwrap()
+    }
+
+    /// A response averaging radiance over 400–700 nm: the sensor value of flat L is L.
+    pub(crate) fn mean_response() -> Spectrum {
+        flat(1.0 / 300.0)
+    }
+
+    /// Image mean of channel 0 and its standard error (pixels are independent estimates).
+    pub(crate) fn mean_and_error<const K: usize>(film: &Film<K>) -> (f64, f64) {
+        let n = film.mean.len() as f64;
+        let mean = film.mean.iter().map(|m| m[0]).sum::<f64>() / n;
+        (mean, film.variance.iter().sum::<f64>().sqrt() / n)
+    }
+
+    /// The camera inside a closed sphere of albedo ρ emitting L_e from its inside.
+    fn furnace<const N: usize>(rho: f64, le: f64, repr: Representation, transport: Transport, spp: u32) -> (Film<1>, Counters) {
+        let mut b = SceneBuilder::default();
+        let m = b.material("wall", flat(rho)).unwrap();
+        let sphere = Shape::Sphere(Sphere { center: DVec3::new(0.3, -0.2, 0.1), radius: 1.0 });
+        b.shape("sphere", sphere, m, Some(&Emitter { radiance: flat(le), two_sided: true })).unwrap();
+        let scene = b.build();
+        let setup = SpectralSetup::<N, 1>::new(repr, [mean_response()]);
+        let prepared = scene.prepare(&setup);
+        let tracer = PathTracer { scene: &scene, prepared: &prepared, setup: &setup, transport };
+        let camera = Camera::look_at(DVec3::ZERO, DVec3::Z, DVec3::Y, 90.0, 8, 8, None).unwrap();
+        render(&tracer, &camera, Sampling { spp, seed: 1 }, 0, &|_| {})
+    }
+
+    fn one_bin() -> Representation {
+        Representation::Bins(BoxBins::new(400.0, 700.0, 1).unwrap())
+    }
+
+    /// Physics notes §4.3: inside a closed sphere every pixel converges to L_e Σ_{k<D} ρ^k
+    /// (→ L_e/(1 − ρ)); checked within 5 standard errors (two-sided p ≈ 6e-7).
+    #[test]
+    fn furnace_converges_to_le_over_one_minus_rho() {
+        for (rho, depth, spp) in [(0.5, 64, 32), (0.8, 100, 64), (0.95, 300, 256)] {
+            let t = Transport { max_depth: depth, rr_depth: 5, strategy: Strategy::Mis };
+            let (film, c) = furnace::<1>(rho, 1.0, one_bin(), t, spp);
+            let expected = (1.0 - f64::powi(rho, depth as i32)) / (1.0 - rho);
+            let (mean, se) = mean_and_error(&film);
+            assert!((mean - expected).abs() < 5.0 * se, "ρ = {rho}: {mean} ± {se}, expected {expected}");
+            assert!(se < 0.02 * expected, "ρ = {rho}: error {se} too large to test anything");
+            assert_eq!(c.invalid, 0);
+        }
+    }
+
+    /// pbrt-v4's closed-sphere case: K_d = 0.5, L_e = 0.5, depth 8 → radiance 1 ± 0.025, for
+    /// each strategy and for hero wavelengths.
+    #[test]
+    fn furnace_pbrt_case_for_every_strategy_and_representation() {
+        for strategy in [Strategy::Mis, Strategy::Bsdf, Strategy::Light] {
+            let t = Transport { max_depth: 8, rr_depth: 5, strategy };
+            let (film, _) = furnace::<1>(0.5, 0.5, one_bin(), t, 16);
+            let (mean, _) = mean_and_error(&film);
+            assert!((mean - 1.0).abs() < 0.025, "{strategy:?}: {mean}");
+        }
+        let t = Transport { max_depth: 8, rr_depth: 5, strategy: Strategy::Mis };
+        let (film, c) = furnace::<4>(0.5, 0.5, Representation::Hero(WavelengthSampler::Visible), t, 64);
+        let (mean, _) = mean_and_error(&film);
+        assert!((mean - 1.0).abs() < 0.025, "hero: {mean}");
+        assert_eq!(c.invalid, 0);
+    }
+}
