@@ -115,7 +115,7 @@ impl Bvh {
 
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use rand::{Rng, SeedableRng};
     use rand_pcg::Pcg64;
 

@@ -260,3 +260,56 @@ pub(crate) mod tests {
         assert_eq!(c.invalid, 0);
     }
 }
+
+#[cfg(test)]
+mod strategy_tests {
+    use super::tests::{flat, mean_and_error, mean_response};
+    use super::*;
+    use crate::render::camera::Camera;
+    use crate::render::film::{Film, Sampling, render};
+    use crate::render::scene::{Emitter, SceneBuilder};
+    use crate::render::shape::Shape;
+    use crate::render::spectral::Representation;
+    use crate::render::triangle::Triangle;
+    use crate::spectrum::BoxBins;
+
+    /// A closed unit box (albedo 0.6) lit by a small downward-facing quad under its ceiling.
+    fn lit_box(strategy: Strategy, spp: u32) -> Film<1> {
+        let mut b = SceneBuilder::default();
+        let m = b.material("wall", flat(0.6)).unwrap();
+        let (walls, _) = crate::render::bvh::tests::box_shapes(1.0, DVec3::ZERO);
+        for (i, s) in walls.into_iter().enumerate() {
+            b.shape(&format!("wall {i}"), s, m, None).unwrap();
+        }
+        let q = |x: f64, z: f64| DVec3::new(x, 0.95, z);
+        let lamp = Emitter { radiance: flat(10.0), two_sided: false };
+        // Counter-clockwise seen from below, so the front faces −y.
+        for p in [[q(0.35, 0.55), q(0.65, 0.55), q(0.65, 0.85)], [q(0.35, 0.55), q(0.65, 0.85), q(0.35, 0.85)]] {
+            b.shape("lamp", Shape::Triangle(Triangle { p }), m, Some(&lamp)).unwrap();
+        }
+        let scene = b.build();
+        let Shape::Triangle(lamp) = scene.shapes[12] else { unreachable!("shape 12 is the lamp") };
+        assert!(lamp.normal().y < 0.0);
+        let setup = SpectralSetup::<1, 1>::new(Representation::Bins(BoxBins::new(400.0, 700.0, 1).unwrap()), [mean_response()]);
+        let prepared = scene.prepare(&setup);
+        let tracer = PathTracer { scene: &scene, prepared: &prepared, setup: &setup, transport: Transport { max_depth: 5, rr_depth: 3, strategy } };
+        let camera = Camera::look_at(DVec3::new(0.5, 0.4, 0.05), DVec3::new(0.5, 0.5, 1.0), DVec3::Y, 90.0, 8, 8, None).unwrap();
+        render(&tracer, &camera, Sampling { spp, seed: 3 }, 0, &|_| {}).0
+    }
+
+    /// BSDF sampling only, light sampling only and MIS estimate the same image: their means
+    /// agree within 5 combined standard errors.
+    #[test]
+    fn bsdf_light_and_mis_agree() {
+        let (mis, se_mis) = mean_and_error(&lit_box(Strategy::Mis, 64));
+        let (light, se_light) = mean_and_error(&lit_box(Strategy::Light, 64));
+        let (bsdf, se_bsdf) = mean_and_error(&lit_box(Strategy::Bsdf, 512));
+        assert!(mis > 0.1, "the box is lit: {mis}");
+        for (name, v, se) in [("light", light, se_light), ("bsdf", bsdf, se_bsdf)] {
+            let tol = 5.0 * (se * se + se_mis * se_mis).sqrt();
+            assert!((v - mis).abs() < tol, "{name} {v} vs MIS {mis} (tolerance {tol})");
+        }
+        // Per-sample variance: MIS must beat BSDF sampling on a small light.
+        assert!(se_mis * se_mis * 64.0 < se_bsdf * se_bsdf * 512.0, "MIS {se_mis} at 64 spp vs BSDF {se_bsdf} at 512 spp");
+    }
+}

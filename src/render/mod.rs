@@ -7,6 +7,7 @@ pub mod film;
 pub mod integrator;
 pub mod lambertian;
 pub mod light;
+pub mod output;
 #[cfg(test)]
 pub(crate) mod chi2;
 pub mod ray;
