@@ -1,0 +1,70 @@
+//! Triangle meshes from Wavefront OBJ files (tobj), object by object; polygons are
+//! triangulated as fans.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::triangle::Triangle;
+
+/// One named object (`o NAME`) of an OBJ file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshObject {
+    /// The object's name in the file.
+    pub name: String,
+    /// Its triangles, in file units.
+    pub triangles: Vec<Triangle>,
+}
+
+/// Reads every object of the OBJ file at `path`.
+pub fn load_obj(path: &Path) -> anyhow::Result<Vec<MeshObject>> {
+    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let (models, _) = tobj::load_obj(path, &opts)
+        .map_err(|e| anyhow::anyhow!("{}: not a readable OBJ mesh ({e}); check the path and that the file is Wavefront OBJ text", path.display()))?;
+    models
+        .into_iter()
+        .map(|m| {
+            let pos = &m.mesh.positions;
+            let vertex = |i: u32| -> anyhow::Result<DVec3> {
+                let i = i as usize * 3;
+                anyhow::ensure!(i + 2 < pos.len(), "{}: object {:?} refers to a vertex that does not exist", path.display(), m.name);
+                Ok(DVec3::new(pos[i] as f64, pos[i + 1] as f64, pos[i + 2] as f64))
+            };
+            let triangles = m
+                .mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| Ok(Triangle { p: [vertex(t[0])?, vertex(t[1])?, vertex(t[2])?] }))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            Ok(MeshObject { name: m.name, triangles })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn loads_the_cornell_box_objects() {
+        let objs = load_obj(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cornell_box/cornell_box.obj"))).unwrap();
+        let names: Vec<&str> = objs.iter().map(|o| o.name.as_str()).collect();
+        assert_eq!(names, ["floor", "ceiling", "back_wall", "right_wall", "left_wall", "light", "short_block", "tall_block"]);
+        assert_eq!(objs[5].triangles.len(), 2);
+        assert_eq!(objs[7].triangles.len(), 10);
+        // The light faces down, into the box.
+        assert!(objs[5].triangles.iter().all(|t| t.normal().y < -0.999));
+        let area: f64 = objs[5].triangles.iter().map(|t| t.area()).sum();
+        assert!((area - 130.0 * 105.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bad_files_say_what_is_wrong() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("nope.obj");
+        assert!(load_obj(&missing).unwrap_err().to_string().contains("nope.obj"));
+        let bad = dir.path().join("bad.obj");
+        std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+        assert!(load_obj(&bad).is_err());
+    }
+}
