@@ -1,2 +1,6 @@
 //! Camera calibration from chart photographs: reading images, locating patches, the
 //! response curve, and spectral sensitivities.
+
+pub mod basis;
+pub mod grid;
+pub mod qp;
