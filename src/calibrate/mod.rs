@@ -4,3 +4,6 @@
 pub mod basis;
 pub mod grid;
 pub mod qp;
+pub mod sensitivity_fit;
+#[cfg(test)]
+mod testdata;
