@@ -4,6 +4,8 @@
 pub mod basis;
 pub mod grid;
 pub mod qp;
+pub mod response;
+pub mod response_fit;
 pub mod sensitivity_fit;
 #[cfg(test)]
 mod testdata;
