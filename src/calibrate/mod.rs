@@ -3,6 +3,7 @@
 
 pub mod basis;
 pub mod grid;
+pub mod photo;
 pub mod qp;
 pub mod response;
 pub mod response_fit;
