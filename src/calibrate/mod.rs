@@ -2,7 +2,9 @@
 //! response curve, and spectral sensitivities.
 
 pub mod basis;
+pub mod chart;
 pub mod grid;
+pub mod homography;
 pub mod photo;
 pub mod qp;
 pub mod response;
