@@ -270,8 +270,8 @@ mod tests {
     fn every_basis_recovers_a_camera_it_can_represent_exactly() {
         let g = grid();
         let chart = testdata::chart(&g);
-        let a = testdata::lamp("illuminants/cie_illuminant_a_5nm.csv", "A", &g);
-        let d65 = testdata::lamp("illuminants/cie_d_series_5nm.csv", "D65", &g);
+        let a = testdata::lamp("A", &g);
+        let d65 = testdata::lamp("D65", &g);
         for kind in [BasisKind::Boxes { n: 9 }, BasisKind::Gaussian { n: 8 }] {
             let basis = Basis::new(&kind, &g, &[]).unwrap();
             // A camera inside the basis: positive coefficients 1, 2, 3, ...
@@ -292,8 +292,8 @@ mod tests {
     fn fine_fit_error(truth: &[Vec<f64>; 3]) -> [f64; 3] {
         let g = grid();
         let chart = testdata::chart(&g);
-        let a = testdata::lamp("illuminants/cie_illuminant_a_5nm.csv", "A", &g);
-        let d65 = testdata::lamp("illuminants/cie_d_series_5nm.csv", "D65", &g);
+        let a = testdata::lamp("A", &g);
+        let d65 = testdata::lamp("D65", &g);
         let obs = [observe(&g, truth, a, &chart), observe(&g, truth, d65, &chart)];
         let basis = Basis::new(&BasisKind::Fine { step_nm: 5.0 }, &g, &[]).unwrap();
         let fit = fit(&g, &chart, &obs, &basis, &Smoothness::CrossValidated).unwrap();
