@@ -11,5 +11,6 @@ pub mod qp;
 pub mod response;
 pub mod response_fit;
 pub mod sensitivity_fit;
+pub mod synth;
 #[cfg(test)]
 mod testdata;
