@@ -1,2 +1,16 @@
 //! Camera calibration from chart photographs: reading images, locating patches, the
 //! response curve, and spectral sensitivities.
+
+pub mod basis;
+pub mod cameras;
+pub mod chart;
+pub mod grid;
+pub mod homography;
+pub mod photo;
+pub mod qp;
+pub mod response;
+pub mod response_fit;
+pub mod sensitivity_fit;
+pub mod synth;
+#[cfg(test)]
+mod testdata;
