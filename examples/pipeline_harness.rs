@@ -55,8 +55,9 @@ impl Stage for Digest {
     fn version(&self) -> u32 {
         1
     }
+    /// The sleep is not a parameter: it does not change the output.
     fn params(&self) -> serde_json::Value {
-        serde_json::json!({ "index": self.index, "sleep_ms": self.sleep_ms, "fail": self.fail })
+        serde_json::json!({ "index": self.index, "fail": self.fail })
     }
     fn files(&self) -> Vec<PathBuf> {
         self.input.iter().cloned().collect()

@@ -145,10 +145,26 @@ fn yaml_diagnostic(source: &Source, err: &serde_saphyr::Error) -> Diagnostic {
             format!("unknown kind `{variant}`{}; expected one of: {}", diagnostics::did_you_mean(variant, expected.iter().copied()), expected.join(", "))
         }
         E::DuplicateMappingKey { key: Some(key), .. } => format!("duplicate key `{key}`; each key may appear once"),
-        other => serde_saphyr::UserMessageFormatter.format_message(other).into_owned(),
+        E::SerdeMissingField { field, .. } => format!("missing key `{field}`"),
+        other => plain_words(&serde_saphyr::UserMessageFormatter.format_message(other)),
     };
     let at = err.location().unwrap_or(serde_saphyr::Location::UNKNOWN);
     source.at_location(&at, message)
+}
+
+/// serde-saphyr's terse type errors in the words of the manifest's reader.
+fn plain_words(message: &str) -> String {
+    let plain = match message {
+        "expected mapping start" => "expected a mapping here (`key: value` entries)",
+        "expected sequence start" => "expected a list here (`[a, b]`, or `- a` lines)",
+        "expected string scalar" => "expected a text value here",
+        "invalid boolean" => "expected `true` or `false` here",
+        m if m.starts_with("invalid u") && m[9..].parse::<u32>().is_ok() => "expected a whole number ≥ 0 here",
+        m if m.starts_with("invalid i") && m[9..].parse::<u32>().is_ok() => "expected a whole number here",
+        m if m.starts_with("invalid f") && m[9..].parse::<u32>().is_ok() => "expected a number here",
+        other => other,
+    };
+    plain.to_string()
 }
 
 /// Runs every section's checks on the manifest and on each sweep variant; returns the
@@ -188,7 +204,12 @@ fn check(source: &Source, dir: &Path, manifest: &Manifest) -> Result<Vec<Variant
             }
         }
     }
-    if found.is_empty() { Ok(variants) } else { Err(Diagnostics(found)) }
+    if found.is_empty() {
+        return Ok(variants);
+    }
+    // Whole-file problems first, then in the order of the file.
+    found.sort_by_key(|d| (d.line, d.column));
+    Err(Diagnostics(found))
 }
 
 /// The manifest with `point` applied, or a diagnostic at the sweep key that does not fit.

@@ -1,0 +1,5 @@
+version: 3
+report:
+  include: [a.png, b.svg, c.exe]
+sweep:
+  description: []

@@ -1,0 +1,4 @@
+version: 1
+description: d
+sweep:
+  description.text: [a, b]

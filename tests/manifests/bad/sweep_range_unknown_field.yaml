@@ -1,0 +1,3 @@
+version: 1
+sweep:
+  description: {from: 1, to: 10, step: 3}

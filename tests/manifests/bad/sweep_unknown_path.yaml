@@ -1,0 +1,3 @@
+version: 1
+sweep:
+  descripton: [a, b]

@@ -1,0 +1,3 @@
+version: 1
+sweep:
+  report.title: [a, b]

@@ -1,0 +1,3 @@
+version: 1
+sweep:
+  version: [1, two]

@@ -1,0 +1,6 @@
+version: 1
+report: {}
+sweep:
+  zip: true
+  description: [a, b, c]
+  report.title: [x, y]

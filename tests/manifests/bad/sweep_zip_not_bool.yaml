@@ -1,0 +1,4 @@
+version: 1
+sweep:
+  zip: sometimes
+  description: [a, b]

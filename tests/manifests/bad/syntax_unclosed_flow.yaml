@@ -1,0 +1,3 @@
+version: 1
+sweep:
+  description: [a, b
