@@ -1,23 +1,28 @@
 # photomatch: the two set-up commands are `make run` and `make test`.
 CARGO ?= cargo
-BIN := target/release/photomatch
 
-.PHONY: run test bench build clean
+.PHONY: run test bench build fuzz clean
 
 build:
 	$(CARGO) build --release --locked
 
-## Runs the main study on the data the repo ships.
+## Runs the main study on the data the repo ships: every experiment in experiments/.
+## Reports go to reports/<experiment>/report.html; the cache to cache/.
 run: build
-	$(BIN) run experiments/*.yaml
+	$(CARGO) run --release --locked --quiet -- run experiments/*.yaml
 
-## Runs every test: unit, integration, end-to-end.
+## Runs every test: unit, integration, end-to-end (builds the examples the tests drive).
 test:
 	$(CARGO) test --locked
 
-## Benchmarks; prints a table.
+## Benchmarks; prints a table (the pipeline benchmark times whole processes).
 bench:
-	$(CARGO) bench --locked
+	$(CARGO) build --release --locked --examples
+	$(CARGO) bench --locked --bench pipeline
+
+## Fuzzes the manifest parser for ten minutes (needs cargo-fuzz and nightly; see fuzz/README.md).
+fuzz:
+	cd fuzz && $(CARGO) +nightly fuzz run manifest -- -max_total_time=600
 
 clean:
 	$(CARGO) clean

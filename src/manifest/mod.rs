@@ -116,10 +116,15 @@ pub fn load(path: &Path) -> Result<Experiment, Diagnostics> {
             return Err(Diagnostics(vec![source.at(line, column, "the manifest is not UTF-8 text (a binary file?)")]));
         }
     };
-    let source = Source { file: path.to_path_buf(), text };
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
-    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "experiment".into());
+    from_source(Source { file: path.to_path_buf(), text }, dir)
+}
+
+/// Parses and checks manifest text as if it were the file `source.file` in `dir`, and
+/// expands its sweep. (What [`load`] does after reading the file; the fuzz target's entry.)
+pub fn from_source(source: Source, dir: PathBuf) -> Result<Experiment, Diagnostics> {
+    let name = source.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "experiment".into());
     let manifest = parse(&source)?;
     let variants = check(&source, &dir, &manifest)?;
     Ok(Experiment { name, dir, source, manifest, variants })
