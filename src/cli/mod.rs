@@ -12,7 +12,7 @@ use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
 
 use photomatch::cache::{CACHE_ENV, Cache};
-use photomatch::dag::{Force, Node, NodeId, PlanBuilder, RunOptions};
+use photomatch::dag::{Force, Node, NodeId, PlanBuilder, RunOptions, StatusState};
 use photomatch::manifest::{self, Experiment};
 
 /// Reruns a physically based photo-matching study end to end, reproducibly.
@@ -50,6 +50,9 @@ enum Command {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Where `run` writes reports (to list them in the JSON).
+        #[arg(long, value_name = "DIR", default_value = "reports")]
+        reports: PathBuf,
     },
     /// Remove cached objects no record references, and leftovers of interrupted runs.
     Gc {
@@ -98,7 +101,7 @@ fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
     match &cli.command {
         Command::Validate { files } => validate(files),
         Command::Run(args) => run(cli, args),
-        Command::Status { files, json } => status(cli, files, *json),
+        Command::Status { files, json, reports } => status(cli, files, *json, reports),
         Command::Gc { json } => {
             let stats = open_cache(cli)?.gc()?;
             if *json {
@@ -215,19 +218,31 @@ fn publish_reports(cache: &Cache, planned: &Planned, outcomes: &[photomatch::dag
     Ok(out)
 }
 
-fn status(cli: &Cli, files: &[PathBuf], json: bool) -> anyhow::Result<ExitCode> {
+fn status(cli: &Cli, files: &[PathBuf], json: bool, reports_dir: &Path) -> anyhow::Result<ExitCode> {
     let Some(planned) = load_and_plan(files) else { return Ok(ExitCode::FAILURE) };
     let cache = open_cache(cli)?;
     let lines = photomatch::dag::status(&planned.nodes, &cache);
     if json {
-        println!("{}", serde_json::to_string_pretty(&lines)?);
+        let stages: Vec<serde_json::Value> = lines
+            .iter()
+            .map(|l| {
+                let seconds = l.key.filter(|_| l.stale.is_none()).and_then(|k| cache.record(&k).ok().flatten()).map(|r| r.seconds);
+                serde_json::json!({ "label": l.label, "kind": l.kind, "key": l.key, "state": l.state, "reason": l.stale, "seconds": seconds })
+            })
+            .collect();
+        let reports: Vec<PathBuf> = planned.experiments.iter().map(|e| reports_dir.join(&e.name).join("report.html")).filter(|p| p.is_file()).collect();
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "stages": stages, "reports": reports }))?);
         return Ok(ExitCode::SUCCESS);
     }
     let width = lines.iter().map(|l| l.label.len()).max().unwrap_or(0);
     let mut out = String::new();
     for l in &lines {
         let key = l.key.map_or_else(|| "-".repeat(12), |k| k.short());
-        let state = l.stale.as_deref().map_or_else(|| "up to date".to_string(), |why| if why == "never run" { why.to_string() } else { format!("stale: {why}") });
+        let state = match (l.state, &l.stale) {
+            (StatusState::Stale, Some(why)) => format!("stale: {why}"),
+            (StatusState::NeverRun, _) => "never run".to_string(),
+            _ => "up to date".to_string(),
+        };
         out += &format!("{:width$}  {key}  {state}\n", l.label);
     }
     let stale = lines.iter().filter(|l| l.stale.is_some()).count();

@@ -8,4 +8,4 @@ mod status;
 pub use exec::{Force, Keyed, META_KEY, META_SECONDS, Outcome, RunOptions, State, keys, run};
 pub use key::{canonical_json, first_difference, stage_key};
 pub use plan::{Node, NodeId, PlanBuilder};
-pub use status::{Reason, StageStatus, stale_reason, status};
+pub use status::{Reason, StageStatus, StatusState, stale_reason, status};

@@ -85,8 +85,22 @@ pub struct StageStatus {
     pub kind: String,
     /// Its key, when computable.
     pub key: Option<Hash>,
+    /// Up to date, stale or never run.
+    pub state: StatusState,
     /// `None` when up to date; else why not.
     pub stale: Option<String>,
+}
+
+/// The three states `status` distinguishes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StatusState {
+    /// A finished result for its current key is in the cache.
+    UpToDate,
+    /// It ran before, with other inputs.
+    Stale,
+    /// No result for it was ever recorded.
+    NeverRun,
 }
 
 /// The status of every stage in the plan. Reads only (the stat cache is not written).
@@ -97,12 +111,15 @@ pub fn status(nodes: &[Node], cache: &Cache) -> Vec<StageStatus> {
         .iter()
         .zip(keyed)
         .map(|(node, k)| {
-            let (key, stale) = match k {
-                Err(e) => (None, Some(format!("cannot compute its key: {e}"))),
-                Ok(k) if cache.has_record(&k.key) => (Some(k.key), None),
-                Ok(k) => (Some(k.key), Some(stale_reason(cache, node, &k).to_string())),
+            let (key, state, stale) = match k {
+                Err(e) => (None, StatusState::Stale, Some(format!("cannot compute its key: {e}"))),
+                Ok(k) if cache.has_record(&k.key) => (Some(k.key), StatusState::UpToDate, None),
+                Ok(k) => match stale_reason(cache, node, &k) {
+                    Reason::NeverRun => (Some(k.key), StatusState::NeverRun, Some(Reason::NeverRun.to_string())),
+                    why => (Some(k.key), StatusState::Stale, Some(why.to_string())),
+                },
             };
-            StageStatus { label: node.label.clone(), kind: node.stage.kind().to_string(), key, stale }
+            StageStatus { label: node.label.clone(), kind: node.stage.kind().to_string(), key, state, stale }
         })
         .collect()
 }

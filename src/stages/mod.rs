@@ -22,7 +22,8 @@ pub struct Planner<'a> {
     pub manifest: &'a Manifest,
     /// The manifest's directory: relative paths in it are relative to this.
     pub dir: &'a Path,
-    /// The experiment's name (the manifest's file stem).
+    /// The experiment's label: its name (the manifest's file stem), followed by the swept
+    /// values for a sweep variant (`cornell[exponent=10]`). Stage labels start with it.
     pub experiment: &'a str,
     /// Where the stages go.
     pub builder: &'a mut PlanBuilder,
