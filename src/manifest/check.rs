@@ -125,3 +125,39 @@ pub fn check_sections(manifest: &Manifest, cx: &mut CheckCx) {
         report.check(cx);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(serde::Deserialize)]
+    struct Section {
+        illuminant: Spanned<String>,
+        spp: Spanned<u32>,
+        mesh: Spanned<PathBuf>,
+    }
+
+    #[test]
+    fn each_helper_records_a_located_error_and_all_are_kept() {
+        let text = "illuminant: D6500\nspp: 0\nmesh: no/such.obj\n";
+        let s: Section = serde_saphyr::from_str(text).unwrap();
+        let source = Source { file: "e.yaml".into(), text: text.into() };
+        let mut cx = CheckCx::new(&source, Path::new("."), vec!["D65", "A"]);
+        assert!(!cx.spectrum_ref(&s.illuminant));
+        assert!(!cx.range(&s.spp, 1..=1024, "render.spp"));
+        assert_eq!(cx.file(&s.mesh), None);
+        let d = cx.into_diagnostics();
+        let at: Vec<(u64, u64)> = d.iter().map(|d| (d.line, d.column)).collect();
+        assert_eq!(at, [(1, 13), (2, 6), (3, 7)]);
+        assert_eq!(d[0].message, "unknown spectrum `D6500` (did you mean `D65`?); add it to `spectra:` (defined: D65, A)");
+        assert_eq!(d[1].message, "render.spp = 0 is out of range; it must be in 1..=1024");
+    }
+
+    #[test]
+    fn nan_is_out_of_every_range() {
+        let v: Spanned<f64> = serde_saphyr::from_str(".nan").unwrap();
+        let source = Source { file: "e.yaml".into(), text: ".nan".into() };
+        let mut cx = CheckCx::new(&source, Path::new("."), vec![]);
+        assert!(!cx.range(&v, 0.0..=1.0, "gain"));
+    }
+}

@@ -136,12 +136,16 @@ pub struct Point {
 }
 
 impl Point {
-    /// A short label: `exponent=10,spp=64` (last path segment of each).
+    /// A short label: `exponent=10,spp=64,name=D65` (last path segment of each; strings
+    /// unquoted).
     pub fn label(&self) -> String {
         let parts: Vec<String> = self
             .values
             .iter()
-            .map(|(path, v)| format!("{}={}", path.rsplit('.').next().unwrap_or(path), v))
+            .map(|(path, v)| {
+                let v = v.as_str().map_or_else(|| v.to_string(), str::to_string);
+                format!("{}={v}", path.rsplit('.').next().unwrap_or(path))
+            })
             .collect();
         parts.join(",")
     }
@@ -324,8 +328,8 @@ mod tests {
         let s = section("a: [1, 2]\nb: [p, q, r]\n");
         let pts = s.points().unwrap();
         assert_eq!(pts.len(), 6);
-        assert_eq!(pts[1].label(), "a=1,b=\"q\"");
-        assert_eq!(pts[3].label(), "a=2,b=\"p\"");
+        assert_eq!(pts[1].label(), "a=1,b=q");
+        assert_eq!(pts[3].label(), "a=2,b=p");
     }
 
     #[test]

@@ -53,10 +53,11 @@ pub enum Body {
 pub const EXTENSIONS: &[&str] = &["svg", "png", "html", "json"];
 
 impl Figure {
-    /// Reads `path` and embeds it under caption `name`; `None` for a file type that is not
-    /// embedded.
-    pub fn load(name: &str, path: &Path) -> anyhow::Result<Option<Figure>> {
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    /// Reads `path` and embeds it under caption `name`, as the type `file_name`'s extension
+    /// says (cached objects have no extension of their own); `None` for a file type that is
+    /// not embedded.
+    pub fn load(name: &str, file_name: &str, path: &Path) -> anyhow::Result<Option<Figure>> {
+        let ext = Path::new(file_name).extension().and_then(|e| e.to_str()).unwrap_or("");
         let read_text = || std::fs::read_to_string(path).with_context(|| format!("reading {} for the report", path.display()));
         let body = match ext {
             "svg" => {
@@ -86,10 +87,7 @@ impl Figure {
 /// A JSON value as a table, when it has a table's shape.
 fn table(value: &serde_json::Value) -> Option<Body> {
     use serde_json::Value;
-    let cell = |v: &Value| match v {
-        Value::String(s) => s.clone(),
-        other => other.to_string(),
-    };
+    let cell = super::cell_text;
     match value {
         Value::Array(rows) if !rows.is_empty() && rows.iter().all(Value::is_object) => {
             let mut columns: Vec<String> = Vec::new();
@@ -124,7 +122,7 @@ mod tests {
     #[test]
     fn json_rows_become_a_table() {
         let (_d, p) = write("t.json", br#"[{"spp": 4, "error": 0.5}, {"spp": 16, "note": "ok"}]"#);
-        let f = Figure::load("t", &p).unwrap().unwrap();
+        let f = Figure::load("t", "t.json", &p).unwrap().unwrap();
         assert_eq!(f.body, Body::Table { columns: vec!["error".into(), "spp".into(), "note".into()], rows: vec![vec!["0.5".into(), "4".into(), "".into()], vec!["".into(), "16".into(), "ok".into()]] });
     }
 
@@ -133,17 +131,17 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("a.png");
         image::RgbImage::from_pixel(2, 2, image::Rgb([255, 0, 0])).save(&p).unwrap();
-        let Body::Png { uri } = Figure::load("a", &p).unwrap().unwrap().body else { panic!("not a PNG body") };
+        let Body::Png { uri } = Figure::load("a", "a.png", &p).unwrap().unwrap().body else { panic!("not a PNG body") };
         assert!(uri.starts_with("data:image/png;base64,iVBORw0KGgo"));
         let (_d, fake) = write("b.png", b"GIF89a");
-        assert!(Figure::load("b", &fake).is_err());
+        assert!(Figure::load("b", "b.png", &fake).is_err());
     }
 
     #[test]
     fn svg_prolog_is_dropped_and_other_types_skipped() {
         let (_d, p) = write("p.svg", b"<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>");
-        assert!(matches!(Figure::load("p", &p).unwrap().unwrap().body, Body::Svg { markup } if markup.starts_with("<svg")));
+        assert!(matches!(Figure::load("p", "p.svg", &p).unwrap().unwrap().body, Body::Svg { markup } if markup.starts_with("<svg")));
         let (_d, t) = write("x.txt", b"hi");
-        assert_eq!(Figure::load("x", &t).unwrap(), None);
+        assert_eq!(Figure::load("x", "x.txt", &t).unwrap(), None);
     }
 }

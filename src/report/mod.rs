@@ -54,6 +54,11 @@ pub struct SweepTable {
     pub rows: Vec<Vec<String>>,
 }
 
+/// A JSON value as a table cell: strings as they are, anything else as JSON.
+pub fn cell_text(v: &serde_json::Value) -> String {
+    v.as_str().map_or_else(|| v.to_string(), str::to_string)
+}
+
 const TEMPLATE: &str = include_str!("report.html.j2");
 
 /// Renders the standalone HTML report.

@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use super::PlannedVariant;
 use crate::dag::{META_KEY, META_SECONDS, NodeId, PlanBuilder};
 use crate::manifest::Experiment;
-use crate::report::{Figure, ReportData, StageRow, SweepTable};
+use crate::report::{Figure, ReportData, StageRow, SweepTable, cell_text};
 use crate::stage::{Artifact, Stage, StageContext};
 
 /// The report stage's parameters.
@@ -125,13 +125,13 @@ impl Stage for ReportStage {
         let p = &self.params;
         let mut figures = Vec::new();
         for (name, path) in p.includes.iter().zip(&self.includes) {
-            figures.extend(Figure::load(name, path)?);
+            figures.extend(Figure::load(name, name, path)?);
         }
         let mut stages = Vec::with_capacity(p.stages.len());
         for (role, kind) in &p.stages {
             let input = ctx.input(role)?;
             for (name, path) in input.files.iter().filter(|(n, _)| n.starts_with("report/")) {
-                figures.extend(Figure::load(&format!("{role}: {name}"), path)?);
+                figures.extend(Figure::load(&format!("{role}: {name}"), name, path)?);
             }
             stages.push(StageRow {
                 label: role.clone(),
@@ -155,7 +155,7 @@ fn metrics(a: &Artifact) -> Vec<(String, String)> {
     a.meta
         .iter()
         .filter(|(k, v)| !k.starts_with("photomatch.") && !v.is_object() && !v.is_array())
-        .map(|(k, v)| (k.clone(), v.as_str().map_or_else(|| v.to_string(), str::to_string)))
+        .map(|(k, v)| (k.clone(), cell_text(v)))
         .collect()
 }
 
@@ -180,9 +180,72 @@ fn sweep_table(s: &SweepParams, inputs: &BTreeMap<String, Artifact>) -> SweepTab
         .iter()
         .zip(&per_point)
         .map(|(pt, m)| {
-            let swept = pt.values.iter().map(|v| v.as_str().map_or_else(|| v.to_string(), str::to_string));
+            let swept = pt.values.iter().map(cell_text);
             swept.chain(metric_columns.iter().map(|c| m.get(c).cloned().unwrap_or_default())).collect()
         })
         .collect();
     SweepTable { columns: s.paths.iter().cloned().chain(metric_columns).collect(), rows }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cache::Cache;
+    use crate::dag::{Force, RunOptions, State};
+    use crate::manifest::{Source, from_source};
+
+    /// Contributes a plot, a table and a metric to the report.
+    struct Contributor(u32);
+
+    impl Stage for Contributor {
+        fn kind(&self) -> &'static str {
+            "contributor"
+        }
+        fn version(&self) -> u32 {
+            1
+        }
+        fn params(&self) -> serde_json::Value {
+            serde_json::json!({ "n": self.0 })
+        }
+        fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
+            std::fs::create_dir(ctx.out_dir().join("report"))?;
+            std::fs::write(ctx.out_dir().join("report/plot.svg"), format!("<svg id=\"plot{}\"></svg>", self.0))?;
+            ctx.write_json("report/table.json", &serde_json::json!([{ "n": self.0, "square": self.0 * self.0 }]))?;
+            std::fs::write(ctx.out_dir().join("not-for-the-report.svg"), "<svg id=\"hidden\"></svg>")?;
+            ctx.set_meta("square", self.0 * self.0);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn stage_contributions_and_sweep_metrics_reach_the_report() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("note.html"), "<p id=\"note\">setup</p>").unwrap();
+        let text = "version: 1\nreport:\n  title: T\n  include: [note.html]\nsweep:\n  description: [a, b]\n";
+        let exp = from_source(Source { file: "e.yaml".into(), text: text.into() }, dir.path().to_path_buf()).unwrap();
+        let mut builder = PlanBuilder::default();
+        let variants: Vec<PlannedVariant> = exp
+            .variants
+            .iter()
+            .zip(2..)
+            .map(|(v, n)| {
+                let id = builder.add(format!("e[{}]/fig", v.point.label()), Box::new(Contributor(n)), vec![]);
+                PlannedVariant { point: v.point.clone(), nodes: [("fig".to_string(), id)].into() }
+            })
+            .collect();
+        let report = plan(&exp, &variants, &mut builder).unwrap();
+        let nodes = builder.into_nodes();
+        let cache = Cache::open(dir.path().join("cache")).unwrap();
+        let out = crate::dag::run(&nodes, &cache, &RunOptions { jobs: 2, force: Force::Nothing, dry_run: false }).unwrap();
+        assert!(out.iter().all(|o| o.state == State::Ran), "{out:?}");
+        let record = cache.record(&out[report.0].key.unwrap()).unwrap().unwrap();
+        let html = std::fs::read_to_string(cache.object_path(&record.outputs["report.html"])).unwrap();
+        for expected in ["<p id=\"note\">setup</p>", "<svg id=\"plot2\">", "<svg id=\"plot3\">", "<th>square</th>", "<th>fig.square</th>", "<td>9</td>"] {
+            assert!(html.contains(expected), "{expected} missing from the report");
+        }
+        assert!(!html.contains("hidden"), "only files under report/ are embedded");
+        let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(cache.object_path(&record.outputs["summary.json"])).unwrap()).unwrap();
+        assert_eq!(summary["sweep"]["rows"], serde_json::json!([["a", "4"], ["b", "9"]]));
+        assert_eq!(summary["stages"][0]["key"].as_str().unwrap().len(), 12);
+    }
 }
