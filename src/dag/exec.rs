@@ -249,7 +249,7 @@ fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Key
                     }
                 }
                 Err(error) => {
-                    let log = keyed[i].as_ref().ok().and_then(|k| cache.write_log(&k.key, &format!("{}\n\n{error}\n", nodes[i].label)).ok());
+                    let log = keyed[i].as_ref().ok().and_then(|k| cache.write_log(&k.key, &failure_log(&nodes[i], k, &error)).ok());
                     tracing::error!("{} failed: {error}", nodes[i].label);
                     outcomes[i].state = State::Failed { error, log };
                     // Everything downstream is skipped (and no longer waited for).
@@ -266,6 +266,20 @@ fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Key
         }
     });
     Ok(())
+}
+
+/// What a failed stage's log file says: which stage, with what, and the error.
+fn failure_log(node: &Node, k: &Keyed, error: &str) -> String {
+    let params = serde_json::to_string_pretty(&node.stage.params()).unwrap_or_default();
+    let files: String = k.files.iter().map(|(p, h, _)| format!("  {} {}\n", h.short(), p.display())).collect();
+    let inputs: String = k.inputs.iter().map(|(role, key)| format!("  {role}: {}\n", key.short())).collect();
+    format!(
+        "stage:   {}\nkind:    {} (version {})\nkey:     {}\nfiles:\n{files}inputs:\n{inputs}params:  {params}\n\nerror: {error}\n",
+        node.label,
+        node.stage.kind(),
+        node.stage.version(),
+        k.key
+    )
 }
 
 /// Runs one stage under its key's lock: inputs from the cache, outputs into it.
