@@ -6,13 +6,27 @@ use std::path::Path;
 
 use anyhow::Context as _;
 
-/// Writes `bytes` to `path` atomically: a reader sees the old file or the whole new one.
+/// Writes `bytes` to `path` atomically and durably: a reader sees the old file or the
+/// whole new one, also after a crash or power loss.
 pub fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    replace(path, bytes, true)
+}
+
+/// Writes `bytes` to `path` by rename, without fsync: atomic for readers while the machine
+/// stays up, not durable across a power loss. For files that are only hints.
+pub fn write_unsynced(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    replace(path, bytes, false)
+}
+
+fn replace(path: &Path, bytes: &[u8], durable: bool) -> anyhow::Result<()> {
     let dir = parent(path)?;
     let mut tmp = tempfile::NamedTempFile::new_in(dir).with_context(|| format!("creating a temporary file in {}", dir.display()))?;
-    tmp.write_all(bytes).and_then(|()| tmp.as_file().sync_all()).with_context(|| format!("writing {}", path.display()))?;
+    tmp.write_all(bytes).with_context(|| format!("writing {}", path.display()))?;
+    if durable {
+        tmp.as_file().sync_all().with_context(|| format!("syncing {}", path.display()))?;
+    }
     tmp.persist(path).with_context(|| format!("renaming into {}", path.display()))?;
-    sync_dir(dir)
+    if durable { sync_dir(dir) } else { Ok(()) }
 }
 
 /// Moves `src` (on the same file system) to `dst` after fsyncing it, makes it read-only, and

@@ -127,7 +127,9 @@ impl Cache {
         if self.label(label) == Some(*key) {
             return Ok(());
         }
-        atomic::write(&self.sharded("labels", &Hash::of(label.as_bytes()), ""), key.to_hex().as_bytes())
+        // Not fsynced: a label only feeds `status`'s stale reasons, and a torn one reads
+        // as "never run".
+        atomic::write_unsynced(&self.sharded("labels", &Hash::of(label.as_bytes()), ""), key.to_hex().as_bytes())
     }
 
     /// Writes a failed stage's log and returns its path.

@@ -90,7 +90,8 @@ pub struct Outcome {
     /// What happened.
     #[serde(flatten)]
     pub state: State,
-    /// Wall time of the run now, or of the run that made the cached record.
+    /// Wall time of this run of the stage, seconds (0 when it did not run now; a no-op run
+    /// reads no records).
     pub seconds: f64,
 }
 
@@ -169,11 +170,6 @@ pub fn run(nodes: &[Node], cache: &Cache, opts: &RunOptions) -> anyhow::Result<V
             }
         }
         return Ok(outcomes);
-    }
-    for (o, k) in outcomes.iter_mut().zip(&keyed) {
-        if let (State::Cached, Ok(k)) = (&o.state, k) {
-            o.seconds = cache.record(&k.key).ok().flatten().map_or(0.0, |r| r.seconds);
-        }
     }
     execute(nodes, cache, opts, &keyed, &mut outcomes)?;
     Ok(outcomes)
@@ -287,8 +283,8 @@ fn run_one(node: &Node, nodes: &[Node], k: &Keyed, keyed: &[Result<Keyed, String
     let started = Instant::now();
     let _lock = cache.lock(&k.key).map_err(|e| format!("{e:#}"))?;
     // Another process may have finished the same key while this one waited for the lock.
-    if !force && let Ok(Some(r)) = cache.record(&k.key) {
-        return Ok((State::Cached, r.seconds));
+    if !force && cache.has_record(&k.key) {
+        return Ok((State::Cached, 0.0));
     }
     let mut inputs = BTreeMap::new();
     for (role, id) in &node.deps {
