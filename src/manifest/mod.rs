@@ -6,9 +6,10 @@
 //! problems) and expands its sweep into variants. Every problem is a [`Diagnostic`] printed
 //! as `FILE:LINE:COL: error: message` with the offending line; `load` returns all of them.
 //!
-//! serde stops at the first error that makes the YAML unreadable as the schema (a syntax
-//! error, an unknown key, a wrong type), so such an error is reported alone; the checks
-//! after parsing (missing files, unknown spectrum names, ranges, sweep paths) are all
+//! serde stops at the first error; [`parse`] blanks out the entry at fault and parses
+//! again, so unknown keys and wrong types in different block-style entries are all
+//! reported; a syntax error ends the list. The checks after parsing (missing files,
+//! unknown spectrum names, ranges, sweep paths) run when the manifest parses and are all
 //! reported together.
 
 pub mod calibrate;
@@ -135,7 +136,87 @@ pub fn parse(source: &Source) -> Result<Manifest, Diagnostics> {
     if source.text.trim().is_empty() || source.text.lines().all(|l| l.trim_start().starts_with('#') || l.trim().is_empty()) {
         return Err(Diagnostics(vec![source.at(1, 1, "the manifest is empty; it needs at least `version: 1`")]));
     }
-    serde_saphyr::from_str::<Manifest>(&source.text).map_err(|e| Diagnostics(vec![yaml_diagnostic(source, &e)]))
+    // serde stops at the first error. To report more at once, the block-style entry at
+    // fault (`key: …` and the lines indented under it) is blanked out, keeping the line
+    // count, and the text parsed again, until it parses or the error is not at such an
+    // entry (a syntax error, a flow mapping). A "missing key" error for a key blanked out
+    // this way is a consequence, not news, and ends the search.
+    let mut text = source.text.clone();
+    let mut found: Vec<Diagnostic> = Vec::new();
+    let mut blanked: Vec<String> = Vec::new();
+    while found.len() < MAX_PARSE_ERRORS {
+        let err = match serde_saphyr::from_str::<Manifest>(&text) {
+            Ok(manifest) if found.is_empty() => return Ok(manifest),
+            Ok(_) => break,
+            Err(e) => e,
+        };
+        let schema_error = is_schema_error(err.without_snippet());
+        if let serde_saphyr::Error::SerdeMissingField { field, .. } = err.without_snippet()
+            && blanked.iter().any(|b| b == field)
+        {
+            break;
+        }
+        // After a blank-out, anything but a schema error (an end of file, an alias to a
+        // blanked anchor) is a consequence of the blank-out.
+        if !found.is_empty() && !schema_error {
+            break;
+        }
+        let d = yaml_diagnostic(source, &err);
+        let next = if schema_error { blank_entry(&mut text, d.line) } else { None };
+        found.push(d);
+        match next {
+            Some(key) if !text.lines().all(|l| l.trim().is_empty() || l.trim_start().starts_with('#')) => blanked.push(key),
+            _ => break,
+        }
+    }
+    Err(Diagnostics(found))
+}
+
+/// Whether `err` is about the content of one entry (a key or value that does not fit the
+/// schema), so the rest of the document can still be checked.
+fn is_schema_error(err: &serde_saphyr::Error) -> bool {
+    use serde_saphyr::Error as E;
+    matches!(
+        err,
+        E::SerdeUnknownField { .. }
+            | E::SerdeUnknownVariant { .. }
+            | E::SerdeInvalidType { .. }
+            | E::SerdeInvalidValue { .. }
+            | E::SerdeInvalidLength { .. }
+            | E::SerdeMissingField { .. }
+            | E::DuplicateMappingKey { .. }
+            | E::InvalidScalar { .. }
+            | E::InvalidBooleanStrict { .. }
+            | E::NullIntoString { .. }
+            | E::Unexpected { .. }
+            | E::Message { .. }
+    )
+}
+
+/// Most errors one parse reports.
+const MAX_PARSE_ERRORS: usize = 50;
+
+/// Blanks the block-mapping entry that starts on 1-based `line` (`key: …` plus every line
+/// indented deeper under it) and returns its key; `None` if `line` is not such an entry.
+fn blank_entry(text: &mut String, line: u64) -> Option<String> {
+    let lines: Vec<&str> = text.split('\n').collect();
+    let first = usize::try_from(line).ok()?.checked_sub(1)?;
+    let head = *lines.get(first)?;
+    let indent = head.len() - head.trim_start_matches(' ').len();
+    let (key, _) = head[indent..].split_once(':')?;
+    let key = key.trim();
+    if key.is_empty() || key.starts_with(['-', '{', '[', '#', '"', '\'', '?']) || key.contains(' ') {
+        return None;
+    }
+    let nested = |l: &&&str| l.trim().is_empty() || l.trim_start().starts_with('#') || l.len() - l.trim_start_matches(' ').len() > indent;
+    let end = first + 1 + lines[first + 1..].iter().take_while(nested).count();
+    let key = key.to_string();
+    let mut out: Vec<&str> = Vec::with_capacity(lines.len());
+    out.extend(&lines[..first]);
+    out.extend(std::iter::repeat_n("", end - first));
+    out.extend(&lines[end..]);
+    *text = out.join("\n");
+    Some(key)
 }
 
 /// A serde-saphyr error as a diagnostic, with did-you-mean for unknown keys and variants.
@@ -261,6 +342,15 @@ mod tests {
         assert_eq!(d.0.len(), 1);
         assert_eq!((d.0[0].line, d.0[0].column), (2, 1));
         assert!(d.0[0].message.contains("did you mean `report`"), "{}", d.0[0].message);
+    }
+
+    #[test]
+    fn schema_errors_in_separate_entries_are_all_reported() {
+        let d = load_text("version: x\nfoo: 1\nreport:\n  titel: t\n  include: 3\ndescription: ok\n").unwrap_err();
+        let at: Vec<(u64, u64)> = d.0.iter().map(|d| (d.line, d.column)).collect();
+        assert_eq!(at, [(1, 10), (2, 1), (4, 3), (5, 12)], "{d}");
+        let d = load_text("version: 1\nreport: {\nfoo: 1\n").unwrap_err();
+        assert_eq!(d.0.len(), 1, "a syntax error ends the list: {d}");
     }
 
     #[test]
