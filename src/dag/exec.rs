@@ -380,6 +380,7 @@ mod tests {
             }
             std::fs::write(ctx.out_dir().join("out.txt"), out)?;
             ctx.set_meta("length", ctx.inputs().len());
+            ctx.set_meta("threads", rayon::current_num_threads());
             Ok(())
         }
     }
@@ -510,6 +511,15 @@ mod tests {
         f.runs();
         assert_eq!(states(&f.run(&nodes, Force::Kind("concat".into()))), ["ran"; 4]);
         assert_eq!(states(&f.run(&nodes, Force::Kind("render".into()))), ["cached"; 4]);
+    }
+
+    #[test]
+    fn stages_run_in_the_jobs_sized_pool_their_parallel_loops_use() {
+        let f = fixture();
+        let nodes = f.plan("c");
+        let o = run(&nodes, &f.cache, &RunOptions { jobs: 3, force: Force::Nothing, dry_run: false }).unwrap();
+        let rec = f.cache.record(&o[0].key.unwrap()).unwrap().unwrap();
+        assert_eq!(rec.meta["threads"], 3);
     }
 
     #[test]
