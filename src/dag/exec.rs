@@ -90,7 +90,8 @@ pub struct Outcome {
     /// What happened.
     #[serde(flatten)]
     pub state: State,
-    /// Wall time of the run now, or of the run that made the cached record.
+    /// Wall time of this run of the stage, seconds (0 when it did not run now; a no-op run
+    /// reads no records).
     pub seconds: f64,
 }
 
@@ -170,11 +171,6 @@ pub fn run(nodes: &[Node], cache: &Cache, opts: &RunOptions) -> anyhow::Result<V
         }
         return Ok(outcomes);
     }
-    for (o, k) in outcomes.iter_mut().zip(&keyed) {
-        if let (State::Cached, Ok(k)) = (&o.state, k) {
-            o.seconds = cache.record(&k.key).ok().flatten().map_or(0.0, |r| r.seconds);
-        }
-    }
     execute(nodes, cache, opts, &keyed, &mut outcomes)?;
     Ok(outcomes)
 }
@@ -249,7 +245,7 @@ fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Key
                     }
                 }
                 Err(error) => {
-                    let log = keyed[i].as_ref().ok().and_then(|k| cache.write_log(&k.key, &format!("{}\n\n{error}\n", nodes[i].label)).ok());
+                    let log = keyed[i].as_ref().ok().and_then(|k| cache.write_log(&k.key, &failure_log(&nodes[i], k, &error)).ok());
                     tracing::error!("{} failed: {error}", nodes[i].label);
                     outcomes[i].state = State::Failed { error, log };
                     // Everything downstream is skipped (and no longer waited for).
@@ -268,13 +264,27 @@ fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Key
     Ok(())
 }
 
+/// What a failed stage's log file says: which stage, with what, and the error.
+fn failure_log(node: &Node, k: &Keyed, error: &str) -> String {
+    let params = serde_json::to_string_pretty(&node.stage.params()).unwrap_or_default();
+    let files: String = k.files.iter().map(|(p, h, _)| format!("  {} {}\n", h.short(), p.display())).collect();
+    let inputs: String = k.inputs.iter().map(|(role, key)| format!("  {role}: {}\n", key.short())).collect();
+    format!(
+        "stage:   {}\nkind:    {} (version {})\nkey:     {}\nfiles:\n{files}inputs:\n{inputs}params:  {params}\n\nerror: {error}\n",
+        node.label,
+        node.stage.kind(),
+        node.stage.version(),
+        k.key
+    )
+}
+
 /// Runs one stage under its key's lock: inputs from the cache, outputs into it.
 fn run_one(node: &Node, nodes: &[Node], k: &Keyed, keyed: &[Result<Keyed, String>], cache: &Cache, bar: indicatif::ProgressBar, force: bool) -> Result<(State, f64), String> {
     let started = Instant::now();
     let _lock = cache.lock(&k.key).map_err(|e| format!("{e:#}"))?;
     // Another process may have finished the same key while this one waited for the lock.
-    if !force && let Ok(Some(r)) = cache.record(&k.key) {
-        return Ok((State::Cached, r.seconds));
+    if !force && cache.has_record(&k.key) {
+        return Ok((State::Cached, 0.0));
     }
     let mut inputs = BTreeMap::new();
     for (role, id) in &node.deps {
@@ -370,6 +380,7 @@ mod tests {
             }
             std::fs::write(ctx.out_dir().join("out.txt"), out)?;
             ctx.set_meta("length", ctx.inputs().len());
+            ctx.set_meta("threads", rayon::current_num_threads());
             Ok(())
         }
     }
@@ -500,6 +511,15 @@ mod tests {
         f.runs();
         assert_eq!(states(&f.run(&nodes, Force::Kind("concat".into()))), ["ran"; 4]);
         assert_eq!(states(&f.run(&nodes, Force::Kind("render".into()))), ["cached"; 4]);
+    }
+
+    #[test]
+    fn stages_run_in_the_jobs_sized_pool_their_parallel_loops_use() {
+        let f = fixture();
+        let nodes = f.plan("c");
+        let o = run(&nodes, &f.cache, &RunOptions { jobs: 3, force: Force::Nothing, dry_run: false }).unwrap();
+        let rec = f.cache.record(&o[0].key.unwrap()).unwrap().unwrap();
+        assert_eq!(rec.meta["threads"], 3);
     }
 
     #[test]
