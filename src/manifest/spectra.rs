@@ -13,7 +13,7 @@
 //! Every entry states its rule outside the tabulated range (`zero` or `hold`), or has one
 //! fixed by its kind (CIE tables and analytic spectra: zero outside their 300–830 nm table).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
@@ -45,7 +45,7 @@ pub enum SpectrumSpec {
 #[serde(deny_unknown_fields)]
 pub struct CsvSpec {
     /// The file, relative to the manifest's directory.
-    pub file: Spanned<String>,
+    pub file: Spanned<PathBuf>,
     /// The column's name in the header.
     pub column: Spanned<String>,
     /// The value outside the table: `zero` or `hold`.
@@ -86,7 +86,7 @@ impl SpectrumSpec {
         match self {
             SpectrumSpec::Csv(c) => {
                 let path = dir.join(&c.file.value);
-                let table = CsvTable::read(&path).with_context(|| format!("spectra: csv file at manifest {}", at(&c.file)))?;
+                let table = CsvTable::read(&path).with_context(|| format!("spectra: csv file at manifest {} (paths are relative to the manifest's directory)", at(&c.file)))?;
                 let spectrum = if c.reflectance {
                     table.reflectance(&c.column.value)?.spectrum.with_outside(c.outside)
                 } else {

@@ -67,7 +67,7 @@ impl CsvTable {
         let text = std::fs::read_to_string(path).map_err(|e| CsvError {
             file: file.clone(),
             line: None,
-            problem: format!("cannot read the file ({e}); check the path, which is relative to the manifest's directory"),
+            problem: format!("cannot read the file ({e}); check the path"),
         })?;
         CsvTable::parse(&text, &file)
     }

@@ -45,6 +45,7 @@ pub mod lab;
 pub mod photometry;
 pub mod resolution;
 pub mod rgb;
+pub mod samples;
 mod sensitivity;
 mod tabulated;
 pub mod xyz;

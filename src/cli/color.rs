@@ -1,0 +1,188 @@
+//! `photomatch color`: the colour of reflectance samples (the columns of a CSV, or a
+//! ColorChecker by name) under an illuminant, as a table or JSON, with the N-bin
+//! representation's ΔE00 per sample on request. The numbers come from
+//! [`crate::spectrum::samples::sample_colors`], the same code the stages use.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+
+use crate::spectrum::blackbody::{blackbody_spectrum, cie_a_spectrum};
+use crate::spectrum::csv::CsvTable;
+use crate::spectrum::samples::{sample_colors, SampleColor};
+use crate::spectrum::{cie, BoxBins, ChartSet, Observer, Outside, Spectrum};
+
+/// Arguments of `photomatch color`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(group(clap::ArgGroup::new("samples").required(true).args(["csv", "chart"])))]
+pub struct ColorArgs {
+    /// A reflectance CSV (`wavelength_nm,NAME,...`); every column is a sample unless
+    /// `--column` picks some. Values are reflectance factors in [0, 1], held flat beyond the table.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Only these columns of `--csv` (repeatable).
+    #[arg(long, value_name = "NAME", requires = "csv")]
+    pub column: Vec<String>,
+    /// An embedded ColorChecker Classic set instead of a CSV.
+    #[arg(long, value_enum)]
+    pub chart: Option<ChartSet>,
+    /// The illuminant: a CIE name (A, D50, D65, FL2, LED_B3, ...; see `--illuminant list`),
+    /// `A-closed-form`, `blackbody:KELVIN`, or `FILE.csv:COLUMN` (zero outside the table).
+    #[arg(long, default_value = "D65")]
+    pub illuminant: String,
+    /// The standard observer.
+    #[arg(long, value_enum, default_value = "cie1931-2deg")]
+    pub observer: Observer,
+    /// Also show the ΔE00 of an N-box-bin representation of each sample against exact integration.
+    #[arg(long, value_name = "N")]
+    pub bins: Option<usize>,
+    /// The range the bins cover, `LO-HI` in nm.
+    #[arg(long, value_name = "LO-HI", default_value = "380-780", value_parser = parse_range)]
+    pub bin_range: (f64, f64),
+    /// Print JSON (one object per sample) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `LO-HI` in nm.
+fn parse_range(s: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = s.split_once('-').ok_or_else(|| format!("{s:?}: write the range as LO-HI in nm, e.g. 380-780"))?;
+    let num = |v: &str| v.trim().parse::<f64>().map_err(|_| format!("{v:?} in {s:?} is not a number of nm"));
+    Ok((num(lo)?, num(hi)?))
+}
+
+/// The illuminant named by `--illuminant`.
+fn illuminant(arg: &str) -> anyhow::Result<Spectrum> {
+    if arg.eq_ignore_ascii_case("a-closed-form") {
+        return Ok(cie_a_spectrum());
+    }
+    if let Some(t) = arg.strip_prefix("blackbody:") {
+        let t: f64 = t.parse().ok().filter(|t: &f64| t.is_finite() && *t > 0.0).with_context(|| format!("--illuminant {arg}: the temperature must be a positive number of kelvin"))?;
+        return Ok(blackbody_spectrum(t));
+    }
+    if let Some(s) = cie::illuminant(arg) {
+        return Ok(s);
+    }
+    if let Some((file, column)) = arg.rsplit_once(':') {
+        let table = CsvTable::read(std::path::Path::new(file))?;
+        return Ok(table.spectrum(column, Outside::Zero)?);
+    }
+    anyhow::bail!("--illuminant {arg:?}: not a CIE illuminant ({}), `A-closed-form`, `blackbody:KELVIN` or `FILE.csv:COLUMN`", cie::illuminant_names().join(", "))
+}
+
+/// The samples asked for, `(name, reflectance)`.
+fn samples(args: &ColorArgs) -> anyhow::Result<Vec<(String, Spectrum)>> {
+    if let Some(set) = args.chart {
+        return Ok(set.patches().iter().map(|p| (p.name.clone(), p.reflectance.clone())).collect());
+    }
+    let path = args.csv.as_ref().context("give --csv FILE or --chart SET")?;
+    let table = CsvTable::read(path)?;
+    let columns: Vec<String> = if args.column.is_empty() { table.column_names().map(String::from).collect() } else { args.column.clone() };
+    columns
+        .into_iter()
+        .map(|c| {
+            let r = table.reflectance(&c)?;
+            for w in &r.warnings {
+                eprintln!("warning: {w}");
+            }
+            Ok((c, r.spectrum))
+        })
+        .collect()
+}
+
+/// The table `photomatch color` prints.
+fn table(rows: &[SampleColor], with_bins: Option<usize>) -> String {
+    let width = rows.iter().map(|r| r.name.len()).max().unwrap_or(4).max(6);
+    let mut out = format!("{:width$}  {:>8} {:>8} {:>8}  {:>7} {:>7}  {:>7} {:>7} {:>7}  srgb", "sample", "X", "Y", "Z", "x", "y", "L*", "a*", "b*");
+    if let Some(n) = with_bins {
+        let _ = write!(out, "     ΔE00({n} bins)");
+    }
+    out.push('\n');
+    for r in rows {
+        let (x, y) = r.xy.unwrap_or((f64::NAN, f64::NAN));
+        let [sr, sg, sb] = r.srgb;
+        let _ = write!(
+            out,
+            "{:width$}  {:8.3} {:8.3} {:8.3}  {x:7.4} {y:7.4}  {:7.2} {:7.2} {:7.2}  #{sr:02x}{sg:02x}{sb:02x}",
+            r.name, r.xyz.x, r.xyz.y, r.xyz.z, r.lab.l, r.lab.a, r.lab.b
+        );
+        if let Some(d) = r.bins_de00 {
+            let _ = write!(out, "  {d:8.3}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Runs `photomatch color`.
+pub fn run(args: &ColorArgs) -> anyhow::Result<()> {
+    if args.illuminant == "list" {
+        println!("{}", cie::illuminant_names().join("\n"));
+        return Ok(());
+    }
+    let light = illuminant(&args.illuminant)?;
+    let bins = args.bins.map(|n| BoxBins::new(args.bin_range.0, args.bin_range.1, n)).transpose().context("--bins / --bin-range")?;
+    let rows = sample_colors(&samples(args)?, &light, args.observer, bins).with_context(|| format!("--illuminant {}", args.illuminant))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        print!("{}", table(&rows, args.bins));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        color: ColorArgs,
+    }
+
+    fn args(a: &[&str]) -> Result<ColorArgs, clap::Error> {
+        Cli::try_parse_from(std::iter::once("color").chain(a.iter().copied())).map(|c| c.color)
+    }
+
+    #[test]
+    fn parses_and_requires_samples() {
+        assert!(args(&[]).is_err());
+        let a = args(&["--chart", "ohta", "--illuminant", "A", "--bins", "9", "--bin-range", "400-700", "--observer", "cie1964-10deg"]).unwrap();
+        assert_eq!((a.chart, a.bins, a.bin_range, a.observer), (Some(ChartSet::Ohta), Some(9), (400.0, 700.0), Observer::Cie1964TenDegree));
+        assert!(args(&["--chart", "ohta", "--bin-range", "400"]).unwrap_err().to_string().contains("LO-HI"));
+        assert!(args(&["--column", "red"]).is_err());
+    }
+
+    #[test]
+    fn illuminant_forms() {
+        assert_eq!(illuminant("D65").unwrap(), cie::illuminant("D65").unwrap());
+        assert!((illuminant("A-closed-form").unwrap().eval(560.0) - 100.0).abs() < 1e-9);
+        assert!(illuminant("blackbody:3200").unwrap().max_value() > 0.0);
+        assert!(illuminant("blackbody:-1").unwrap_err().to_string().contains("positive"));
+        let e = illuminant("D66").unwrap_err().to_string();
+        assert!(e.contains("not a CIE illuminant") && e.contains("D65"), "{e}");
+        let f = concat!(env!("CARGO_MANIFEST_DIR"), "/data/illuminants/cie_d_series_5nm.csv:D50");
+        assert_eq!(illuminant(f).unwrap(), cie::illuminant("D50").unwrap());
+    }
+
+    #[test]
+    fn csv_samples_and_table() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("two.csv");
+        std::fs::write(&file, "wavelength_nm,grey,bright\n380,0.5,1.1\n780,0.5,1.1\n").unwrap();
+        let a = args(&["--csv", file.to_str().unwrap(), "--bins", "9"]).unwrap();
+        let s = samples(&a).unwrap();
+        assert_eq!(s.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["grey", "bright"]);
+        let rows = sample_colors(&s, &illuminant("D65").unwrap(), a.observer, BoxBins::new(380.0, 780.0, 9).ok()).unwrap();
+        let t = table(&rows, a.bins);
+        assert_eq!(t.lines().count(), 3);
+        assert!(t.lines().next().unwrap().contains("ΔE00(9 bins)") && t.contains("grey"), "{t}");
+        // Flat 0.5 reflectance is Y = 50 exactly.
+        assert!((rows[0].xyz.y - 50.0).abs() < 1e-9);
+        let bad = args(&["--csv", file.to_str().unwrap(), "--column", "gray"]).unwrap();
+        assert!(samples(&bad).unwrap_err().to_string().contains("did you mean `grey`"));
+    }
+}
