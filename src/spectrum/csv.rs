@@ -274,6 +274,21 @@ mod tests {
         assert_eq!(r.spectrum.outside(), Outside::Hold);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_text_parses_to_finite_increasing_columns_or_a_located_error(text in "(wavelength_nm|nm|)(,[a-z]{0,3}){0,3}(\n[-0-9.,eEnaNif ]{0,16}){0,6}") {
+            match CsvTable::parse(&text, "fuzz.csv") {
+                Ok(t) => {
+                    proptest::prop_assert!(t.wavelengths.windows(2).all(|w| w[0] < w[1]) && t.wavelengths.len() >= 2);
+                    for (_, col) in &t.columns {
+                        proptest::prop_assert!(col.iter().all(|v| v.is_finite()) && col.len() == t.wavelengths.len());
+                    }
+                }
+                Err(e) => proptest::prop_assert!(e.file == "fuzz.csv" && !e.problem.is_empty()),
+            }
+        }
+    }
+
     #[test]
     fn unreadable_file_names_the_path() {
         let e = CsvTable::read(Path::new("/nonexistent/lamp.csv")).unwrap_err();

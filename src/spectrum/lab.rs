@@ -25,8 +25,11 @@ impl Lab {
     /// L*a*b* of `xyz` against the reference white `white` (same scale, e.g. both Y = 100).
     ///
     /// L* = 116 f(Y/Yn) − 16, a* = 500 (f(X/Xn) − f(Y/Yn)), b* = 200 (f(Y/Yn) − f(Z/Zn)).
+    /// A white component that is not positive (a narrow-band light with Zn = 0) makes its
+    /// ratio 0 rather than NaN, so the result is always finite for finite input.
     pub fn from_xyz(xyz: Xyz, white: Xyz) -> Lab {
-        let (fx, fy, fz) = (lab_f(xyz.x / white.x), lab_f(xyz.y / white.y), lab_f(xyz.z / white.z));
+        let ratio = |v: f64, w: f64| if w > 0.0 { v / w } else { 0.0 };
+        let (fx, fy, fz) = (lab_f(ratio(xyz.x, white.x)), lab_f(ratio(xyz.y, white.y)), lab_f(ratio(xyz.z, white.z)));
         Lab { l: 116.0 * fy - 16.0, a: 500.0 * (fx - fy), b: 200.0 * (fy - fz) }
     }
 
@@ -154,6 +157,19 @@ mod tests {
         let d = Lab::from_xyz(w * 1e-4, w);
         assert!((d.l - 24389.0 / 27.0 * 1e-4).abs() < 1e-9);
         assert_eq!(Lab::from_xyz(Xyz::default(), w).l, 0.0);
+    }
+
+    #[test]
+    fn extremes_stay_finite() {
+        let narrow = Xyz { x: 10.0, y: 100.0, z: 0.0 };
+        let lab = Lab::from_xyz(Xyz { x: 1.0, y: 5.0, z: 0.0 }, narrow);
+        assert!(lab.l.is_finite() && lab.a.is_finite() && lab.b.is_finite());
+        let huge = Lab::from_xyz(Xyz { x: 1e300, y: 1e300, z: 1e300 }, narrow);
+        assert!(huge.l.is_finite());
+        let grey = Lab { l: 50.0, a: 0.0, b: 0.0 };
+        assert_eq!(grey.delta_e2000(grey), 0.0);
+        let far = Lab { l: 0.0, a: -128.0, b: 127.0 }.delta_e2000(Lab { l: 100.0, a: 127.0, b: -128.0 });
+        assert!(far.is_finite() && far > 50.0);
     }
 
     #[test]

@@ -69,7 +69,7 @@ pub fn binned_error(reflectances: &[&Spectrum], illuminant: &Spectrum, observer:
     let exact = exact_lab(reflectances, illuminant, observer)?;
     let binned = BinnedColorimetry::new(bins, illuminant, observer)?;
     let per_sample: Vec<f64> = reflectances.iter().zip(&exact).map(|(r, e)| e.delta_e2000(Lab::from_xyz(binned.xyz(r), white))).collect();
-    let (worst, max) = per_sample.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |acc, (i, d)| if d > acc.1 { (i, d) } else { acc });
+    let (worst, max) = per_sample.iter().copied().enumerate().fold((0, 0.0), |acc, (i, d)| if d > acc.1 { (i, d) } else { acc });
     let mean = per_sample.iter().sum::<f64>() / per_sample.len().max(1) as f64;
     let one = Spectrum::new(vec![1.0, 2.0], vec![1.0, 1.0], super::Outside::Hold).expect("a constant is a valid spectrum");
     let white_err = Lab::from_xyz(white, white).delta_e2000(Lab::from_xyz(binned.xyz(&one), white));
