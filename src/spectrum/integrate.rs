@@ -47,10 +47,17 @@ pub fn integrate_product(factors: &[&Spectrum], lo: Nm, hi: Nm) -> f64 {
     }
     let rule = GAUSS_LEGENDRE[factors.len() / 2];
     let grid = union_grid(factors, lo, hi);
+    // Nodes increase through the sweep, so each factor keeps a cursor into its table.
+    let mut cursors = [0usize; MAX_FACTORS];
     grid.windows(2)
         .map(|ab| {
             let (mid, half) = (0.5 * (ab[0] + ab[1]), 0.5 * (ab[1] - ab[0]));
-            half * rule.iter().map(|&(x, w)| w * factors.iter().map(|s| s.eval(mid + half * x)).product::<f64>()).sum::<f64>()
+            let mut sum = 0.0;
+            for &(x, w) in rule {
+                let l = mid + half * x;
+                sum += w * factors.iter().zip(cursors.iter_mut()).map(|(s, c)| s.eval_sweep(l, c)).product::<f64>();
+            }
+            half * sum
         })
         .sum()
 }

@@ -139,6 +139,23 @@ impl Spectrum {
         v0 + t * (v1 - v0)
     }
 
+    /// [`Spectrum::eval`] for a non-decreasing sequence of wavelengths: `cursor` (start it
+    /// at 0) remembers the segment, so a sweep over sorted wavelengths costs O(1) per call
+    /// instead of a binary search. Gives the same values as `eval`.
+    pub(crate) fn eval_sweep(&self, lambda: Nm, cursor: &mut usize) -> f64 {
+        let (lo, hi) = self.range();
+        if lambda < lo || lambda > hi {
+            return self.eval(lambda);
+        }
+        let w = &self.wavelengths;
+        while *cursor + 2 < w.len() && w[*cursor + 1] <= lambda {
+            *cursor += 1;
+        }
+        let i = *cursor;
+        let t = (lambda - w[i]) / (w[i + 1] - w[i]);
+        self.values[i] + t * (self.values[i + 1] - self.values[i])
+    }
+
     /// Every value multiplied by `k`.
     pub fn scaled(&self, k: f64) -> Self {
         Spectrum { values: self.values.iter().map(|v| v * k).collect(), ..self.clone() }
@@ -176,6 +193,16 @@ mod tests {
         let h = s.with_outside(Outside::Hold);
         assert_eq!(h.eval(300.0), 0.0);
         assert_eq!(h.eval(800.0), 3.0);
+    }
+
+    #[test]
+    fn sweeping_evaluation_matches_eval() {
+        let s = ramp().with_outside(Outside::Hold);
+        let mut cursor = 0;
+        for i in 0..=500 {
+            let l = 350.0 + f64::from(i);
+            assert_eq!(s.eval_sweep(l, &mut cursor), s.eval(l), "{l}");
+        }
     }
 
     #[test]
