@@ -8,6 +8,7 @@
 //!   illuminants: [a, d65]       # names in `spectra:`
 //!   bins: [3, 6, 9, 16, 32, 81]
 //!   ranges: [[380, 780], [400, 700]]
+//!   hero: {spp: [1, 4, 16, 64, 256], trials: 200}   # optional: hero-wavelength noise
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -34,4 +35,17 @@ pub struct SpectralResolutionSection {
     pub bins: Vec<Spanned<usize>>,
     /// Wavelength ranges `[lo, hi]` nm the bins cover.
     pub ranges: Vec<Spanned<[f64; 2]>>,
+    /// Also measure the noise of 4 hero wavelengths with the visible pdf.
+    #[serde(default)]
+    pub hero: Option<HeroStudy>,
+}
+
+/// `hero:` — the per-pixel RMS ΔE00 of hero-wavelength sampling at several sample counts.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeroStudy {
+    /// Paths (hero samples) per pixel to try, each ≥ 1.
+    pub spp: Vec<Spanned<usize>>,
+    /// Pixels rendered per patch and sample count (≥ 1).
+    pub trials: Spanned<usize>,
 }

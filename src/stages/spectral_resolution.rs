@@ -1,6 +1,8 @@
 //! The `spectral_resolution` stage: mean and max ΔE00 of a ColorChecker under each
 //! illuminant for each bin count and range, against exact integration, with the per-path
-//! cost of carrying N bins; written as `report/spectral_resolution.{json,svg,html}`.
+//! cost of carrying N bins; written as `report/spectral_resolution.{json,svg,html}`. With a
+//! `hero:` entry, also the per-pixel noise of 4 hero wavelengths against samples per pixel,
+//! in `report/spectral_resolution_hero.{json,svg}` and a second HTML table.
 
 use std::fmt::Write as _;
 use std::hint::black_box;
@@ -12,8 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use super::Planner;
 use crate::spectrum::bins::{combine, BoxBins};
-use crate::spectrum::resolution::binned_error;
-use crate::spectrum::{ChartSet, Observer, Spectrum};
+use crate::spectrum::resolution::{binned_error, hero_error};
+use crate::spectrum::{ChartSet, HeroSample, Observer, Spectrum, WavelengthSampler};
 use crate::stage::{Stage, StageContext};
 
 /// Everything the study depends on, resolved at plan time.
@@ -31,6 +33,27 @@ pub struct StudyParams {
     pub bins: Vec<usize>,
     /// Ranges `(lo, hi)` nm.
     pub ranges: Vec<(f64, f64)>,
+    /// Hero samples per pixel to try (empty: no hero study).
+    pub hero_spp: Vec<usize>,
+    /// Pixels per patch and sample count in the hero study.
+    pub hero_trials: usize,
+}
+
+/// One row of the hero table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeroRow {
+    /// Illuminant name.
+    pub illuminant: String,
+    /// Hero samples (paths) per pixel.
+    pub spp: usize,
+    /// Pixels per patch.
+    pub trials: usize,
+    /// RMS ΔE00 per pixel over patches × trials.
+    pub rms_de00: f64,
+    /// Wavelengths that could not be evaluated.
+    pub dropped: usize,
+    /// Measured cost of one 4-bounce path carrying 4 hero wavelengths, in ns.
+    pub ns_per_path: f64,
 }
 
 /// One row of the table.
@@ -67,32 +90,55 @@ pub struct SpectralResolution {
 const TIMED_PATHS: usize = 4_000;
 const TIMED_BATCHES: usize = 5;
 
-/// Measures ns per path for N-bin transport: a path from the light over 4 surfaces, each a
-/// component-wise multiply of N values, then the N × 3 conversion to XYZ. The minimum over
-/// [`TIMED_BATCHES`] batches of [`TIMED_PATHS`] paths.
-fn time_per_path(bins: BoxBins, light: &Spectrum, patches: &[(String, Spectrum)], observer: Observer) -> f64 {
+/// The fastest of [`TIMED_BATCHES`] batches of [`TIMED_PATHS`] calls of `path(p)`, in ns per call.
+fn fastest_ns_per_path(mut path: impl FnMut(usize)) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..TIMED_BATCHES {
+        let start = Instant::now();
+        for p in 0..TIMED_PATHS {
+            path(p);
+        }
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    best * 1e9 / TIMED_PATHS as f64
+}
+
+/// Surfaces on a timed path, and the patch each bounce hits.
+const BOUNCES: usize = 4;
+fn patch_at(p: usize, bounce: usize, n: usize) -> usize {
+    (p + 7 * bounce) % n
+}
+
+/// ns per path for N-bin transport: a path from the light over 4 surfaces, each a
+/// component-wise multiply of N values, then the N × 3 conversion to XYZ.
+fn bins_ns_per_path(bins: BoxBins, light: &Spectrum, patches: &[(String, Spectrum)], observer: Observer) -> f64 {
     let cmf = observer.cmf();
     let w = bins.weights([&cmf.xyz[0], &cmf.xyz[1], &cmf.xyz[2]]);
     let emit = bins.averages(light);
     let albedo: Vec<Vec<f64>> = patches.iter().map(|(_, r)| bins.averages(r)).collect();
     let mut carried = vec![0.0; bins.len()];
-    let mut total = [0.0; 3];
-    let mut best = f64::INFINITY;
-    for _ in 0..TIMED_BATCHES {
-        let start = Instant::now();
-        for p in 0..TIMED_PATHS {
-            carried.copy_from_slice(&emit);
-            for bounce in 0..4 {
-                let a = &albedo[(p + 7 * bounce) % albedo.len()];
-                carried.iter_mut().zip(a).for_each(|(c, a)| *c *= a);
-            }
-            let xyz = combine(black_box(&carried), &w);
-            total.iter_mut().zip(xyz).for_each(|(t, v)| *t += v);
+    fastest_ns_per_path(|p| {
+        carried.copy_from_slice(&emit);
+        for bounce in 0..BOUNCES {
+            carried.iter_mut().zip(&albedo[patch_at(p, bounce, albedo.len())]).for_each(|(c, a)| *c *= a);
         }
-        best = best.min(start.elapsed().as_secs_f64());
-    }
-    black_box(total);
-    best * 1e9 / TIMED_PATHS as f64
+        black_box(combine(black_box(&carried), &w));
+    })
+}
+
+/// ns per path for hero transport: draw 4 wavelengths, evaluate the light and 4 surfaces
+/// at them, then the Monte Carlo estimate of XYZ.
+fn hero_ns_per_path(light: &Spectrum, patches: &[(String, Spectrum)], observer: Observer) -> f64 {
+    let cmf = observer.cmf();
+    fastest_ns_per_path(|p| {
+        let h = HeroSample::new(WavelengthSampler::Visible, (p as f64 * 0.618_033_988_749_895).fract());
+        let mut carried = h.eval(light);
+        for bounce in 0..BOUNCES {
+            let r = h.eval(&patches[patch_at(p, bounce, patches.len())].1);
+            carried.iter_mut().zip(r).for_each(|(c, r)| *c *= r);
+        }
+        black_box(h.estimate(black_box(carried), [&cmf.xyz[0], &cmf.xyz[1], &cmf.xyz[2]]));
+    })
 }
 
 impl SpectralResolution {
@@ -115,9 +161,27 @@ impl SpectralResolution {
                         max_de00: e.max,
                         worst_patch: p.patches[e.worst].0.clone(),
                         white_de00: e.white,
-                        ns_per_path: time_per_path(bins, light, &p.patches, p.observer),
+                        ns_per_path: bins_ns_per_path(bins, light, &p.patches, p.observer),
                     });
                 }
+            }
+        }
+        Ok(rows)
+    }
+
+    /// The hero study's rows, in illuminant × spp order (seeded: the same every run).
+    pub fn hero_rows(&self) -> anyhow::Result<Vec<HeroRow>> {
+        use rand::SeedableRng;
+        let p = &self.params;
+        let refl: Vec<&Spectrum> = p.patches.iter().map(|(_, s)| s).collect();
+        let mut rows = Vec::new();
+        for (i, (name, light)) in p.illuminants.iter().enumerate() {
+            let ns_per_path = hero_ns_per_path(light, &p.patches, p.observer);
+            for &spp in &p.hero_spp {
+                let mut rng = rand_pcg::Pcg64::seed_from_u64(((i as u64) << 32) | spp as u64);
+                let e = hero_error(&refl, light, p.observer, WavelengthSampler::Visible, spp, p.hero_trials, &mut rng)
+                    .with_context(|| format!("illuminant {name}"))?;
+                rows.push(HeroRow { illuminant: name.clone(), spp, trials: p.hero_trials, rms_de00: e.rms, dropped: e.dropped, ns_per_path });
             }
         }
         Ok(rows)
@@ -140,40 +204,81 @@ fn html_table(rows: &[Row], chart: ChartSet) -> String {
     h
 }
 
-/// The SVG plot: mean (solid) and max (dashed points) ΔE00 against N, log–log, one colour
-/// per illuminant × range.
-fn svg_plot(rows: &[Row], path: &std::path::Path) -> anyhow::Result<()> {
+/// The HTML table of the hero study.
+fn html_hero_table(rows: &[HeroRow]) -> String {
+    let mut h = String::from(
+        "<table class=\"spectral-resolution-hero\">\n<caption>4 hero wavelengths (visible pdf): RMS ΔE00 per pixel from spectral sampling alone</caption>\n<tr><th>illuminant</th><th>paths / pixel</th><th>pixels / patch</th><th>RMS ΔE00</th><th>ns / path</th></tr>\n",
+    );
+    for r in rows {
+        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.0}</td></tr>", r.illuminant, r.spp, r.trials, r.rms_de00, r.ns_per_path);
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+/// One curve of a log–log plot: a line, and optional dots (e.g. the max next to a mean).
+struct Curve {
+    label: String,
+    line: Vec<(f64, f64)>,
+    dots: Vec<(f64, f64)>,
+}
+
+/// A log–log SVG plot of `curves`, one colour each.
+fn log_log_plot(path: &std::path::Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> anyhow::Result<()> {
     let positive = |v: f64| v.max(1e-4);
-    let n_max = rows.iter().map(|r| r.bins).max().unwrap_or(100) as f64;
-    let e_max = rows.iter().map(|r| positive(r.max_de00)).fold(1e-3, f64::max);
-    let e_min = rows.iter().map(|r| positive(r.mean_de00)).fold(e_max, f64::min);
+    let all = || curves.iter().flat_map(|c| c.line.iter().chain(&c.dots));
+    let x_min = all().map(|p| p.0).fold(f64::INFINITY, f64::min).min(1e9);
+    let x_max = all().map(|p| p.0).fold(x_min * 2.0, f64::max);
+    let y_max = all().map(|p| positive(p.1)).fold(1e-3, f64::max);
+    let y_min = all().map(|p| positive(p.1)).fold(y_max, f64::min);
     let root = SVGBackend::new(path, (760, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("Colour error of N box bins vs exact integration", ("sans-serif", 20))
+        .caption(title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(56)
-        .build_cartesian_2d((2f64..n_max * 1.25).log_scale(), (e_min * 0.5..e_max * 2.0).log_scale())?;
-    chart.configure_mesh().x_desc("bins N").y_desc("ΔE00 (mean: line, max: dots)").draw()?;
-    let mut series: Vec<(String, (f64, f64))> = Vec::new();
-    for r in rows {
-        if !series.iter().any(|(n, rg)| *n == r.illuminant && *rg == r.range_nm) {
-            series.push((r.illuminant.clone(), r.range_nm));
-        }
-    }
-    for (i, (name, range)) in series.iter().enumerate() {
+        .build_cartesian_2d((x_min * 0.8..x_max * 1.25).log_scale(), (y_min * 0.5..y_max * 2.0).log_scale())?;
+    chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw()?;
+    for (i, c) in curves.iter().enumerate() {
         let colour = Palette99::pick(i).to_rgba();
-        let pts: Vec<&Row> = rows.iter().filter(|r| &r.illuminant == name && r.range_nm == *range).collect();
         chart
-            .draw_series(LineSeries::new(pts.iter().map(|r| (r.bins as f64, positive(r.mean_de00))), colour.stroke_width(2)))?
-            .label(format!("{name}, {}–{} nm", range.0, range.1))
+            .draw_series(LineSeries::new(c.line.iter().map(|&(x, y)| (x, positive(y))), colour.stroke_width(2)))?
+            .label(c.label.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
-        chart.draw_series(pts.iter().map(|r| Circle::new((r.bins as f64, positive(r.max_de00)), 3, colour.filled())))?;
+        chart.draw_series(c.dots.iter().map(|&(x, y)| Circle::new((x, positive(y)), 3, colour.filled())))?;
     }
     chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     root.present()?;
     Ok(())
+}
+
+/// The bins plot: mean (line) and max (dots) ΔE00 against N, one curve per illuminant × range.
+fn bins_curves(rows: &[Row]) -> Vec<Curve> {
+    let mut curves: Vec<Curve> = Vec::new();
+    for r in rows {
+        let label = format!("{}, {}–{} nm", r.illuminant, r.range_nm.0, r.range_nm.1);
+        let i = curves.iter().position(|c| c.label == label).unwrap_or_else(|| {
+            curves.push(Curve { label, line: Vec::new(), dots: Vec::new() });
+            curves.len() - 1
+        });
+        curves[i].line.push((r.bins as f64, r.mean_de00));
+        curves[i].dots.push((r.bins as f64, r.max_de00));
+    }
+    curves
+}
+
+/// The hero plot: RMS ΔE00 against paths per pixel, one curve per illuminant.
+fn hero_curves(rows: &[HeroRow]) -> Vec<Curve> {
+    let mut curves: Vec<Curve> = Vec::new();
+    for r in rows {
+        let i = curves.iter().position(|c| c.label == r.illuminant).unwrap_or_else(|| {
+            curves.push(Curve { label: r.illuminant.clone(), line: Vec::new(), dots: Vec::new() });
+            curves.len() - 1
+        });
+        curves[i].line.push((r.spp as f64, r.rms_de00));
+    }
+    curves
 }
 
 impl Stage for SpectralResolution {
@@ -194,9 +299,18 @@ impl Stage for SpectralResolution {
         let report = ctx.out_dir().join("report");
         std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
         ctx.write_json("report/spectral_resolution.json", &rows)?;
-        let html = report.join("spectral_resolution.html");
-        std::fs::write(&html, html_table(&rows, self.params.chart)).with_context(|| format!("writing {}", html.display()))?;
-        svg_plot(&rows, &report.join("spectral_resolution.svg")).context("drawing report/spectral_resolution.svg")?;
+        let mut html = html_table(&rows, self.params.chart);
+        log_log_plot(&report.join("spectral_resolution.svg"), "Colour error of N box bins vs exact integration", "bins N", "ΔE00 (mean: line, max: dots)", &bins_curves(&rows))
+            .context("drawing report/spectral_resolution.svg")?;
+        if !self.params.hero_spp.is_empty() {
+            let hero = self.hero_rows()?;
+            ctx.write_json("report/spectral_resolution_hero.json", &hero)?;
+            html.push_str(&html_hero_table(&hero));
+            log_log_plot(&report.join("spectral_resolution_hero.svg"), "Noise of 4 hero wavelengths (visible pdf)", "paths per pixel", "RMS ΔE00 per pixel", &hero_curves(&hero))
+                .context("drawing report/spectral_resolution_hero.svg")?;
+        }
+        let html_path = report.join("spectral_resolution.html");
+        std::fs::write(&html_path, html).with_context(|| format!("writing {}", html_path.display()))?;
         if let Some(worst) = rows.iter().max_by(|a, b| a.max_de00.total_cmp(&b.max_de00)) {
             ctx.set_meta("worst_max_de00", worst.max_de00);
         }
@@ -231,6 +345,17 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
             anyhow::bail!("spectral_resolution: bins at {}: 0 bins; use 1 or more", at(&b.referenced));
         }
     }
+    let (hero_spp, hero_trials) = match &s.hero {
+        None => (Vec::new(), 0),
+        Some(h) => {
+            for v in h.spp.iter().chain([&h.trials]) {
+                if v.value == 0 {
+                    anyhow::bail!("spectral_resolution: hero at {}: 0; paths per pixel and trials must be 1 or more", at(&v.referenced));
+                }
+            }
+            (h.spp.iter().map(|v| v.value).collect(), h.trials.value)
+        }
+    };
     let params = StudyParams {
         chart: s.chart,
         patches: s.chart.patches().iter().map(|p| (p.name.clone(), p.reflectance.clone())).collect(),
@@ -238,6 +363,8 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         illuminants,
         bins: s.bins.iter().map(|b| b.value).collect(),
         ranges,
+        hero_spp,
+        hero_trials,
     };
     p.add("spectral_resolution", Box::new(SpectralResolution { params }), vec![]);
     Ok(())
@@ -248,7 +375,7 @@ mod tests {
     use super::*;
     use crate::spectrum::blackbody::cie_a_spectrum;
 
-    fn study(bins: Vec<usize>, ranges: Vec<(f64, f64)>) -> SpectralResolution {
+    fn study(bins: Vec<usize>, ranges: Vec<(f64, f64)>, hero_spp: Vec<usize>) -> SpectralResolution {
         SpectralResolution {
             params: StudyParams {
                 chart: ChartSet::Ohta,
@@ -257,6 +384,8 @@ mod tests {
                 illuminants: vec![("A".into(), cie_a_spectrum())],
                 bins,
                 ranges,
+                hero_spp,
+                hero_trials: 2,
             },
         }
     }
@@ -265,7 +394,7 @@ mod tests {
     fn run_writes_the_report_files() {
         let dir = tempfile::tempdir().unwrap();
         let mut ctx = StageContext::new(Default::default(), dir.path().to_path_buf(), indicatif::ProgressBar::hidden());
-        study(vec![3, 9, 32], vec![(380.0, 780.0), (400.0, 700.0)]).run(&mut ctx).unwrap();
+        study(vec![3, 9, 32], vec![(380.0, 780.0), (400.0, 700.0)], vec![1, 8]).run(&mut ctx).unwrap();
         let rows: Vec<Row> = serde_json::from_slice(&std::fs::read(dir.path().join("report/spectral_resolution.json")).unwrap()).unwrap();
         assert_eq!(rows.len(), 6);
         let nine = rows.iter().find(|r| r.bins == 9 && r.range_nm == (380.0, 780.0)).unwrap();
@@ -273,7 +402,11 @@ mod tests {
         let svg = std::fs::read_to_string(dir.path().join("report/spectral_resolution.svg")).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("A, 380–780 nm"), "{}", &svg[..200.min(svg.len())]);
         let html = std::fs::read_to_string(dir.path().join("report/spectral_resolution.html")).unwrap();
-        assert_eq!(html.matches("<tr>").count(), 7);
+        assert_eq!(html.matches("<tr>").count(), 7 + 3);
+        let hero: Vec<HeroRow> = serde_json::from_slice(&std::fs::read(dir.path().join("report/spectral_resolution_hero.json")).unwrap()).unwrap();
+        assert_eq!(hero.iter().map(|h| h.spp).collect::<Vec<_>>(), [1, 8]);
+        assert!(hero[1].rms_de00 < hero[0].rms_de00 && hero[0].ns_per_path > 0.0, "{hero:?}");
+        assert!(std::fs::read_to_string(dir.path().join("report/spectral_resolution_hero.svg")).unwrap().contains("paths per pixel"));
         assert_eq!(ctx.meta()["rows"], 6);
     }
 
@@ -293,6 +426,7 @@ mod tests {
         assert_eq!((nodes[0].label.as_str(), nodes[0].stage.kind()), ("study/spectral_resolution", "spectral_resolution"));
         let params: StudyParams = serde_json::from_value(nodes[0].stage.params()).unwrap();
         assert_eq!((params.illuminants.len(), params.bins.len(), params.ranges.len(), params.patches.len()), (2, 6, 2, 24));
+        assert_eq!((params.hero_spp, params.hero_trials), (vec![1, 4, 16, 64, 256], 200));
     }
 
     #[test]
@@ -304,5 +438,7 @@ mod tests {
         assert!(e.to_string().contains("bins at line 7, column 13: 0 bins"), "{e:#}");
         let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[780, 380]]\n")).err().unwrap();
         assert!(format!("{e:#}").contains("range at line 8, column 12") && format!("{e:#}").contains("lo < hi"), "{e:#}");
+        let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[380, 780]]\n  hero: {{spp: [4], trials: 0}}\n")).err().unwrap();
+        assert!(e.to_string().contains("hero at line 9, column 28: 0"), "{e:#}");
     }
 }
