@@ -13,6 +13,44 @@ use crate::spectrum::csv::CsvTable;
 use crate::spectrum::samples::{sample_colors, SampleColor};
 use crate::spectrum::{cie, BoxBins, ChartSet, Observer, Outside, Spectrum};
 
+/// `--observer` values (the library's [`Observer`] knows nothing of the CLI).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObserverArg {
+    /// CIE 1931 2° (fields up to 4°).
+    #[value(name = "cie1931-2deg")]
+    Cie1931,
+    /// CIE 1964 10° (larger fields).
+    #[value(name = "cie1964-10deg")]
+    Cie1964,
+}
+
+impl From<ObserverArg> for Observer {
+    fn from(o: ObserverArg) -> Observer {
+        match o {
+            ObserverArg::Cie1931 => Observer::Cie1931TwoDegree,
+            ObserverArg::Cie1964 => Observer::Cie1964TenDegree,
+        }
+    }
+}
+
+/// `--chart` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ChartArg {
+    /// BabelColor average of 30 charts, 380–730 nm every 10 nm (held flat beyond 730).
+    Babelcolor,
+    /// N. Ohta (1997), 380–780 nm every 5 nm (the ISO 17321-1 table).
+    Ohta,
+}
+
+impl From<ChartArg> for ChartSet {
+    fn from(c: ChartArg) -> ChartSet {
+        match c {
+            ChartArg::Babelcolor => ChartSet::Babelcolor,
+            ChartArg::Ohta => ChartSet::Ohta,
+        }
+    }
+}
+
 /// Arguments of `photomatch color`.
 #[derive(Debug, Clone, clap::Args)]
 #[command(group(clap::ArgGroup::new("samples").required(true).args(["csv", "chart"])))]
@@ -26,14 +64,14 @@ pub struct ColorArgs {
     pub column: Vec<String>,
     /// An embedded ColorChecker Classic set instead of a CSV.
     #[arg(long, value_enum)]
-    pub chart: Option<ChartSet>,
+    pub chart: Option<ChartArg>,
     /// The illuminant: a CIE name (A, D50, D65, FL2, LED_B3, ...; see `--illuminant list`),
     /// `A-closed-form`, `blackbody:KELVIN`, or `FILE.csv:COLUMN` (zero outside the table).
     #[arg(long, default_value = "D65")]
     pub illuminant: String,
     /// The standard observer.
     #[arg(long, value_enum, default_value = "cie1931-2deg")]
-    pub observer: Observer,
+    pub observer: ObserverArg,
     /// Also show the ΔE00 of an N-box-bin representation of each sample against exact integration.
     #[arg(long, value_name = "N")]
     pub bins: Option<usize>,
@@ -74,7 +112,7 @@ fn illuminant(arg: &str) -> anyhow::Result<Spectrum> {
 /// The samples asked for, `(name, reflectance)`.
 fn samples(args: &ColorArgs) -> anyhow::Result<Vec<(String, Spectrum)>> {
     if let Some(set) = args.chart {
-        return Ok(set.patches().iter().map(|p| (p.name.clone(), p.reflectance.clone())).collect());
+        return Ok(ChartSet::from(set).patches().iter().map(|p| (p.name.clone(), p.reflectance.clone())).collect());
     }
     let path = args.csv.as_ref().context("give --csv FILE or --chart SET")?;
     let table = CsvTable::read(path)?;
@@ -123,7 +161,7 @@ pub fn run(args: &ColorArgs) -> anyhow::Result<()> {
     }
     let light = illuminant(&args.illuminant)?;
     let bins = args.bins.map(|n| BoxBins::new(args.bin_range.0, args.bin_range.1, n)).transpose().context("--bins / --bin-range")?;
-    let rows = sample_colors(&samples(args)?, &light, args.observer, bins).with_context(|| format!("--illuminant {}", args.illuminant))?;
+    let rows = sample_colors(&samples(args)?, &light, args.observer.into(), bins).with_context(|| format!("--illuminant {}", args.illuminant))?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -151,7 +189,7 @@ mod tests {
     fn parses_and_requires_samples() {
         assert!(args(&[]).is_err());
         let a = args(&["--chart", "ohta", "--illuminant", "A", "--bins", "9", "--bin-range", "400-700", "--observer", "cie1964-10deg"]).unwrap();
-        assert_eq!((a.chart, a.bins, a.bin_range, a.observer), (Some(ChartSet::Ohta), Some(9), (400.0, 700.0), Observer::Cie1964TenDegree));
+        assert_eq!((a.chart, a.bins, a.bin_range, a.observer), (Some(ChartArg::Ohta), Some(9), (400.0, 700.0), ObserverArg::Cie1964));
         assert!(args(&["--chart", "ohta", "--bin-range", "400"]).unwrap_err().to_string().contains("LO-HI"));
         assert!(args(&["--column", "red"]).is_err());
     }
@@ -176,7 +214,7 @@ mod tests {
         let a = args(&["--csv", file.to_str().unwrap(), "--bins", "9"]).unwrap();
         let s = samples(&a).unwrap();
         assert_eq!(s.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["grey", "bright"]);
-        let rows = sample_colors(&s, &illuminant("D65").unwrap(), a.observer, BoxBins::new(380.0, 780.0, 9).ok()).unwrap();
+        let rows = sample_colors(&s, &illuminant("D65").unwrap(), a.observer.into(), BoxBins::new(380.0, 780.0, 9).ok()).unwrap();
         let t = table(&rows, a.bins);
         assert_eq!(t.lines().count(), 3);
         assert!(t.lines().next().unwrap().contains("ΔE00(9 bins)") && t.contains("grey"), "{t}");

@@ -8,16 +8,13 @@ use super::csv::CsvTable;
 use super::{Outside, Spectrum};
 
 /// A CIE standard observer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Observer {
     /// CIE 1931 2° (fields up to 4°).
     #[serde(rename = "cie1931_2deg")]
-    #[value(name = "cie1931-2deg")]
     Cie1931TwoDegree,
     /// CIE 1964 10° (larger fields).
     #[serde(rename = "cie1964_10deg")]
-    #[value(name = "cie1964-10deg")]
     Cie1964TenDegree,
 }
 
@@ -85,7 +82,7 @@ pub fn illuminant(name: &str) -> Option<Spectrum> {
 }
 
 /// A ColorChecker Classic reflectance set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ChartSet {
     /// BabelColor average of 30 charts, 380–730 nm every 10 nm (held flat beyond 730).
