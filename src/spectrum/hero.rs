@@ -237,6 +237,22 @@ mod tests {
     }
 
     #[test]
+    fn constant_spectrum_with_100_stratified_wavelengths_gives_xyz_of_one() {
+        // pbrt-v4 spectrum_test.cpp: a constant 1 sampled at 100 stratified uniform wavelengths
+        // gives XYZ = 1 within 3.5 % once divided by CIE_Y_integral (= 106.856895).
+        let cmf = Observer::Cie1931TwoDegree.cmf();
+        let one = Spectrum::new(vec![300.0, 900.0], vec![1.0, 1.0], Outside::Zero).unwrap();
+        let uniform = WavelengthSampler::Uniform { lo: 360.0, hi: 830.0 };
+        let mut xyz = [0.0; 3];
+        for i in 0..25 {
+            let h = HeroSample::new(uniform, (i as f64 + 0.5) / 100.0);
+            let (est, _) = h.estimate(h.eval(&one), [&cmf.xyz[0], &cmf.xyz[1], &cmf.xyz[2]]);
+            xyz.iter_mut().zip(est).for_each(|(x, e)| *x += e / 25.0 / 106.856895);
+        }
+        assert!(xyz.iter().all(|v| (v - 1.0).abs() < 0.035), "{xyz:?}");
+    }
+
+    #[test]
     fn unevaluable_wavelengths_are_dropped_and_counted() {
         let h = HeroSample { lambda: [500.0; 4], pdf: [0.0, 1.0, 1.0, f64::MIN_POSITIVE] };
         let one = Spectrum::new(vec![300.0, 900.0], vec![1.0, 1.0], Outside::Zero).unwrap();
