@@ -1,6 +1,12 @@
 //! The stage kinds. Each module turns one manifest section into [`crate::stage::Stage`]s and
 //! plans them into the DAG; adding a stage kind means one module here and one line in
 //! [`PLANNERS`].
+//!
+//! [`plan_experiment`] plans one experiment: every sweep variant through every planner (the
+//! plan deduplicates the stages variants share), then one [`report`] stage that depends on
+//! everything planned for the experiment.
+
+pub mod report;
 
 pub mod spectral_resolution;
 
@@ -8,7 +14,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::dag::{NodeId, PlanBuilder};
-use crate::manifest::Manifest;
+use crate::manifest::{Experiment, Manifest};
 use crate::spectrum::Spectrum;
 
 /// What a stage module sees while it plans: the manifest (one sweep variant of it), where it
@@ -18,7 +24,8 @@ pub struct Planner<'a> {
     pub manifest: &'a Manifest,
     /// The manifest's directory: relative paths in it are relative to this.
     pub dir: &'a Path,
-    /// The experiment's name (the manifest's file stem).
+    /// The experiment's label: its name (the manifest's file stem), followed by the swept
+    /// values for a sweep variant (`cornell[exponent=10]`). Stage labels start with it.
     pub experiment: &'a str,
     /// Where the stages go.
     pub builder: &'a mut PlanBuilder,
@@ -58,4 +65,25 @@ pub fn plan(manifest: &Manifest, dir: &Path, experiment: &str, builder: &mut Pla
         step(&mut planner)?;
     }
     Ok(planner.planned)
+}
+
+/// What was planned for one sweep variant.
+#[derive(Debug, Clone)]
+pub struct PlannedVariant {
+    /// The swept values.
+    pub point: crate::manifest::sweep::Point,
+    /// Nodes by role.
+    pub nodes: BTreeMap<String, NodeId>,
+}
+
+/// Plans an experiment: each sweep variant (labelled `name[exponent=10]`, or just `name`
+/// without a sweep), then its report. Returns the report's node.
+pub fn plan_experiment(exp: &Experiment, builder: &mut PlanBuilder) -> anyhow::Result<NodeId> {
+    let mut variants = Vec::with_capacity(exp.variants.len());
+    for v in &exp.variants {
+        let label = if v.point.values.is_empty() { exp.name.clone() } else { format!("{}[{}]", exp.name, v.point.label()) };
+        let nodes = plan(&v.manifest, &exp.dir, &label, builder)?;
+        variants.push(PlannedVariant { point: v.point.clone(), nodes });
+    }
+    report::plan(exp, &variants, builder)
 }
