@@ -1,17 +1,17 @@
 //! `photomatch color`: the colour of reflectance samples (the columns of a CSV, or a
 //! ColorChecker by name) under an illuminant, as a table or JSON, with the N-bin
 //! representation's ΔE00 per sample on request. The numbers come from
-//! [`crate::spectrum::samples::sample_colors`], the same code the stages use.
+//! [`photomatch::spectrum::samples::sample_colors`], the same code the stages use.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
 
-use crate::spectrum::blackbody::{blackbody_spectrum, cie_a_spectrum};
-use crate::spectrum::csv::CsvTable;
-use crate::spectrum::samples::{sample_colors, SampleColor};
-use crate::spectrum::{cie, BoxBins, ChartSet, Observer, Outside, Spectrum};
+use photomatch::spectrum::blackbody::{blackbody_spectrum, cie_a_spectrum};
+use photomatch::spectrum::csv::CsvTable;
+use photomatch::spectrum::samples::{sample_colors, SampleColor};
+use photomatch::spectrum::{cie, BoxBins, ChartSet, Observer, Outside, Spectrum};
 
 /// `--observer` values (the library's [`Observer`] knows nothing of the CLI).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -118,6 +118,12 @@ pub fn check_sections(manifest: &Manifest, cx: &mut CheckCx) {
     if manifest.version.value != 1 {
         cx.error(&manifest.version, format!("unsupported manifest version {}; this photomatch reads `version: 1`", manifest.version.value));
     }
+    for spectrum in manifest.spectra.values() {
+        spectrum.check(cx);
+    }
+    if let Some(study) = &manifest.spectral_resolution {
+        study.check(cx);
+    }
     if let Some(sweep) = &manifest.sweep {
         sweep.check(cx);
     }

@@ -15,12 +15,13 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
-use serde_saphyr::Spanned;
+use serde_saphyr::{Location, Spanned};
 
+use super::check::{Check, CheckCx};
+use super::diagnostics::did_you_mean;
 use crate::spectrum::blackbody::{blackbody_spectrum, cie_a_spectrum};
-use crate::spectrum::csv::CsvTable;
+use crate::spectrum::csv::{CsvError, CsvTable};
 use crate::spectrum::{cie, Outside, Spectrum};
 
 /// One named spectrum: a map with a single key saying where it comes from.
@@ -74,30 +75,54 @@ pub struct BlackbodySpec {
     pub kelvin: Spanned<f64>,
 }
 
-/// `line L, column C` of a spanned manifest value.
-fn at<T>(s: &Spanned<T>) -> String {
-    format!("line {}, column {}", s.referenced.line(), s.referenced.column())
+/// A problem with one entry, at the manifest value it is about.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpecError {
+    /// Where in the manifest (unknown for a kind with no spanned value).
+    pub at: Location,
+    /// What is wrong (for CSV problems, `FILE:LINE: ...`) and what to do.
+    pub message: String,
+}
+
+impl std::fmt::Display for SpecError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "spectra: {} (manifest line {}, column {})", self.message, self.at.line(), self.at.column())
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+fn error_at<T>(at: &Spanned<T>, message: impl Into<String>) -> SpecError {
+    SpecError { at: at.referenced, message: message.into() }
 }
 
 impl SpectrumSpec {
     /// Loads the spectrum this entry describes (paths relative to `dir`). Errors name the CSV
     /// file and line, or the manifest line and column of the offending value.
     pub fn resolve(&self, dir: &Path) -> anyhow::Result<Spectrum> {
+        Ok(self.load(dir)?)
+    }
+
+    /// [`SpectrumSpec::resolve`] with the error's manifest location kept apart, for checks.
+    pub fn load(&self, dir: &Path) -> Result<Spectrum, SpecError> {
         match self {
             SpectrumSpec::Csv(c) => {
                 let path = dir.join(&c.file.value);
-                let table = CsvTable::read(&path).with_context(|| format!("spectra: csv file at manifest {} (paths are relative to the manifest's directory)", at(&c.file)))?;
-                let spectrum = if c.reflectance {
-                    table.reflectance(&c.column.value)?.spectrum.with_outside(c.outside)
+                let table = CsvTable::read(&path).map_err(|e| {
+                    let hint = if path.is_file() { "" } else { " (paths are relative to the manifest's directory)" };
+                    error_at(&c.file, format!("{e}{hint}"))
+                })?;
+                let column = |e: CsvError| if e.line == Some(1) { error_at(&c.column, e.to_string()) } else { error_at(&c.file, e.to_string()) };
+                if c.reflectance {
+                    Ok(table.reflectance(&c.column.value).map_err(column)?.spectrum.with_outside(c.outside))
                 } else {
-                    table.spectrum(&c.column.value, c.outside)?
-                };
-                Ok(spectrum)
+                    table.spectrum(&c.column.value, c.outside).map_err(column)
+                }
             }
             SpectrumSpec::Inline(i) => {
                 let points = &i.points.value;
                 if points.len() < 2 {
-                    anyhow::bail!("spectra: inline points at manifest {}: {} point(s); a spectrum needs two at least", at(&i.points), points.len());
+                    return Err(error_at(&i.points, format!("{} inline point(s); a spectrum needs two at least", points.len())));
                 }
                 for (k, p) in points.iter().enumerate() {
                     let [w, v] = p.value;
@@ -111,23 +136,34 @@ impl SpectrumSpec {
                         None
                     };
                     if let Some(why) = bad {
-                        anyhow::bail!("spectra: inline point {} at manifest {} {why}", k + 1, at(p));
+                        return Err(error_at(p, format!("inline point {} {why}", k + 1)));
                     }
                 }
                 let (w, v): (Vec<f64>, Vec<f64>) = points.iter().map(|p| (p.value[0], p.value[1])).unzip();
-                Ok(Spectrum::new(w, v, i.outside)?)
+                Spectrum::new(w, v, i.outside).map_err(|e| error_at(&i.points, e.to_string()))
             }
             SpectrumSpec::Blackbody(b) => {
                 let t = b.kelvin.value;
                 if !(t.is_finite() && t > 0.0) {
-                    anyhow::bail!("spectra: blackbody kelvin {t} at manifest {} must be a positive temperature in kelvin", at(&b.kelvin));
+                    return Err(error_at(&b.kelvin, format!("blackbody kelvin {t} must be a positive temperature in kelvin")));
                 }
                 Ok(blackbody_spectrum(t))
             }
             SpectrumSpec::Cie(name) => cie::illuminant(&name.value).ok_or_else(|| {
-                anyhow::anyhow!("spectra: no CIE illuminant {:?} (manifest {}); known: {}", name.value, at(name), cie::illuminant_names().join(", "))
+                let known = cie::illuminant_names();
+                let hint = did_you_mean(&name.value, known.iter().copied());
+                error_at(name, format!("no CIE illuminant `{}`{hint}; known: {}", name.value, known.join(", ")))
             }),
             SpectrumSpec::CieAClosedForm => Ok(cie_a_spectrum()),
+        }
+    }
+}
+
+impl Check for SpectrumSpec {
+    /// Loads the entry (reading its CSV) and reports any problem at its manifest value.
+    fn check(&self, cx: &mut CheckCx) {
+        if let Err(e) = self.load(cx.dir()) {
+            cx.error_at(&e.at, e.message);
         }
     }
 }
@@ -162,34 +198,45 @@ mod tests {
         assert!((c.eval(560.0) - 100.0).abs() < 1e-12);
     }
 
+    /// The error of the first entry in `yaml`, as (line, column, message).
+    fn load_err(yaml: &str, dir: &Path) -> (u64, u64, String) {
+        let map: BTreeMap<String, SpectrumSpec> = serde_saphyr::from_str(yaml).unwrap();
+        let e = map.values().next().unwrap().load(dir).unwrap_err();
+        (e.at.line(), e.at.column(), e.message)
+    }
+
     #[test]
     fn csv_errors_name_file_and_row() {
         let dir = tempfile::tempdir().unwrap();
+        let lamp = dir.path().join("lamp.csv").display().to_string();
         std::fs::write(dir.path().join("lamp.csv"), "wavelength_nm,a,r\n400,1,0.5\n500,2,-0.1\n500,3,0.2\n").unwrap();
-        let e = resolve("l: {csv: {file: lamp.csv, column: a, outside: zero}}", dir.path()).unwrap_err();
-        let msg = format!("{e:#}");
-        assert!(msg.contains("lamp.csv:4: wavelength 500 nm repeats 500 nm on line 3"), "{msg}");
+        let (l, c, m) = load_err("l: {csv: {file: lamp.csv, column: a, outside: zero}}", dir.path());
+        assert_eq!((l, c, m), (1, 17, format!("{lamp}:4: wavelength 500 nm repeats 500 nm on line 3; wavelengths must strictly increase")));
         std::fs::write(dir.path().join("lamp.csv"), "wavelength_nm,a,r\n400,1,0.5\n500,2,-0.1\n").unwrap();
-        let e = format!("{:#}", resolve("l: {csv: {file: lamp.csv, column: r, outside: hold, reflectance: true}}", dir.path()).unwrap_err());
-        assert!(e.contains("lamp.csv:3: column `r`: reflectance -0.1 at 500 nm is negative"), "{e}");
-        let e = format!("{:#}", resolve("l: {csv: {file: lamp.csv, column: b, outside: zero}}", dir.path()).unwrap_err());
-        assert!(e.contains("lamp.csv:1: no column `b`"), "{e}");
-        let e = format!("{:#}", resolve("l: {csv: {file: nope.csv, column: b, outside: zero}}", dir.path()).unwrap_err());
-        assert!(e.contains("line 1, column 17") && e.contains("nope.csv") && e.contains("cannot read"), "{e}");
+        let (_, _, m) = load_err("l: {csv: {file: lamp.csv, column: r, outside: hold, reflectance: true}}", dir.path());
+        assert!(m.starts_with(&format!("{lamp}:3: column `r`: reflectance -0.1 at 500 nm is negative")), "{m}");
+        // A missing column points at `column:` in the manifest.
+        let (l, c, m) = load_err("l: {csv: {file: lamp.csv, column: b, outside: zero}}", dir.path());
+        assert!((l, c) == (1, 35) && m.starts_with(&format!("{lamp}:1: no column `b`")), "{l}:{c} {m}");
+        let (l, c, m) = load_err("l: {csv: {file: nope.csv, column: b, outside: zero}}", dir.path());
+        assert!((l, c) == (1, 17) && m.contains("nope.csv") && m.contains("cannot read") && m.contains("relative to the manifest"), "{m}");
+        // resolve() says the same with the place in words.
+        let e = resolve("l: {csv: {file: nope.csv, column: b, outside: zero}}", dir.path()).unwrap_err().to_string();
+        assert!(e.starts_with("spectra: ") && e.ends_with("(manifest line 1, column 17)"), "{e}");
     }
 
     #[test]
     fn inline_and_analytic_errors_point_into_the_manifest() {
-        let e = resolve("f:\n  inline:\n    points: [[400, 0.1], [400, 0.8]]\n    outside: zero\n", data_dir()).unwrap_err().to_string();
-        assert!(e.contains("inline point 2 at manifest line 3, column 26") && e.contains("strictly increase"), "{e}");
-        let e = resolve("f: {inline: {points: [[400, 0.1]], outside: zero}}", data_dir()).unwrap_err().to_string();
-        assert!(e.contains("1 point(s)"), "{e}");
-        let e = resolve("f: {inline: {points: [[400, .nan], [500, 1]], outside: zero}}", data_dir()).unwrap_err().to_string();
-        assert!(e.contains("point 1") && e.contains("not a finite number"), "{e}");
-        let e = resolve("t: {blackbody: {kelvin: -5}}", data_dir()).unwrap_err().to_string();
-        assert!(e.contains("line 1, column 25") && e.contains("positive temperature"), "{e}");
-        let e = resolve("d: {cie: D66}", data_dir()).unwrap_err().to_string();
-        assert!(e.contains("no CIE illuminant \"D66\"") && e.contains("D65"), "{e}");
+        let (l, c, m) = load_err("f:\n  inline:\n    points: [[400, 0.1], [400, 0.8]]\n    outside: zero\n", data_dir());
+        assert!((l, c) == (3, 26) && m.starts_with("inline point 2 has wavelength 400 nm") && m.contains("strictly increase"), "{m}");
+        let (_, _, m) = load_err("f: {inline: {points: [[400, 0.1]], outside: zero}}", data_dir());
+        assert!(m.contains("1 inline point(s)"), "{m}");
+        let (_, _, m) = load_err("f: {inline: {points: [[400, .nan], [500, 1]], outside: zero}}", data_dir());
+        assert!(m.contains("point 1") && m.contains("not a finite number"), "{m}");
+        let (l, c, m) = load_err("t: {blackbody: {kelvin: -5}}", data_dir());
+        assert!((l, c) == (1, 25) && m.contains("positive temperature"), "{m}");
+        let (l, c, m) = load_err("d: {cie: D66}", data_dir());
+        assert!((l, c) == (1, 10) && m.starts_with("no CIE illuminant `D66` (did you mean `D65`?)"), "{m}");
     }
 
     #[test]

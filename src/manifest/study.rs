@@ -12,9 +12,10 @@
 //! ```
 
 use serde::{Deserialize, Serialize};
-use serde_saphyr::Spanned;
+use serde_saphyr::{Location, Spanned};
 
-use crate::spectrum::{ChartSet, Observer};
+use super::check::{Check, CheckCx};
+use crate::spectrum::{BoxBins, ChartSet, Observer};
 
 fn default_observer() -> Observer {
     Observer::Cie1931TwoDegree
@@ -48,4 +49,84 @@ pub struct HeroStudy {
     pub spp: Vec<Spanned<usize>>,
     /// Pixels rendered per patch and sample count (≥ 1).
     pub trials: Spanned<usize>,
+}
+
+impl SpectralResolutionSection {
+    /// Problems serde cannot see, each at its place: empty lists, bin counts and hero counts
+    /// below 1, ranges that are not 0 < lo < hi. (Illuminant names are checked against
+    /// `spectra:` by [`Check`] and resolved by the planner.)
+    pub fn problems(&self) -> Vec<(Location, String)> {
+        let mut found = Vec::new();
+        if self.illuminants.is_empty() || self.bins.is_empty() || self.ranges.is_empty() {
+            found.push((Location::UNKNOWN, "spectral_resolution: `illuminants`, `bins` and `ranges` each need one entry at least".to_string()));
+        }
+        for b in &self.bins {
+            if b.value == 0 {
+                found.push((b.referenced, "spectral_resolution: 0 bins; use 1 or more".to_string()));
+            }
+        }
+        for r in &self.ranges {
+            if let Err(e) = BoxBins::new(r.value[0], r.value[1], 1) {
+                found.push((r.referenced, format!("spectral_resolution: range [{}, {}] nm: {}", r.value[0], r.value[1], e.reason())));
+            }
+        }
+        if let Some(h) = &self.hero {
+            for v in h.spp.iter().chain([&h.trials]) {
+                if v.value == 0 {
+                    found.push((v.referenced, "spectral_resolution: hero: 0; paths per pixel and trials must be 1 or more".to_string()));
+                }
+            }
+        }
+        found
+    }
+}
+
+impl Check for SpectralResolutionSection {
+    fn check(&self, cx: &mut CheckCx) {
+        for name in &self.illuminants {
+            cx.spectrum_ref(name);
+        }
+        for (at, message) in self.problems() {
+            cx.error_at(&at, message);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    #[test]
+    fn the_experiment_validates() {
+        let exp = crate::manifest::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/spectral_resolution.yaml"))).unwrap();
+        assert_eq!(exp.name, "spectral_resolution");
+        assert!(exp.manifest.spectral_resolution.is_some());
+    }
+
+    #[test]
+    fn validate_lists_every_problem_of_both_sections_at_its_place() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("bad.yaml");
+        let text = "version: 1
+spectra:
+  lamp: {csv: {file: lamp.csv, column: A, outside: zero}}
+  hot: {blackbody: {kelvin: 0}}
+  d65: {cie: D6500}
+spectral_resolution:
+  chart: ohta
+  illuminants: [lamp, d56]
+  bins: [9, 0]
+  ranges: [[700, 400]]
+  hero: {spp: [0], trials: 5}
+";
+        std::fs::write(&file, text).unwrap();
+        let d = crate::manifest::load(&file).unwrap_err().0;
+        let at: Vec<(u64, u64)> = d.iter().map(|d| (d.line, d.column)).collect();
+        assert_eq!(at, [(3, 22), (4, 29), (5, 14), (8, 23), (9, 13), (10, 12), (11, 16)], "{d:#?}");
+        assert!(d[0].message.contains("lamp.csv") && d[0].message.contains("cannot read"), "{}", d[0].message);
+        assert!(d[1].message.contains("kelvin 0 must be a positive temperature"), "{}", d[1].message);
+        assert!(d[2].message.contains("no CIE illuminant `D6500` (did you mean `D65`?)"), "{}", d[2].message);
+        assert!(d[3].message.contains("unknown spectrum `d56`"), "{}", d[3].message);
+        assert!(d[5].message.ends_with("range [700, 400] nm: the range must have lo < hi"), "{}", d[5].message);
+    }
 }

@@ -32,6 +32,13 @@ pub struct BinsError {
     why: &'static str,
 }
 
+impl BinsError {
+    /// What is wrong, without the layout (e.g. "the range must have lo < hi").
+    pub fn reason(&self) -> &'static str {
+        self.why
+    }
+}
+
 impl BoxBins {
     /// `n` bins over [lo, hi]; needs 0 < lo < hi (finite) and n ≥ 1.
     pub fn new(lo: Nm, hi: Nm, n: usize) -> Result<Self, BinsError> {

@@ -320,49 +320,28 @@ impl Stage for SpectralResolution {
     }
 }
 
-/// Plans the study if the manifest has a `spectral_resolution:` section: resolves the named
-/// illuminants and checks bin counts and ranges, pointing at the manifest on error.
+/// Plans the study if the manifest has a `spectral_resolution:` section: checks it (the same
+/// checks `photomatch validate` runs) and resolves the named illuminants, pointing at the
+/// manifest on error.
 pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &p.manifest.spectral_resolution else { return Ok(()) };
     let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
-    if s.illuminants.is_empty() || s.bins.is_empty() || s.ranges.is_empty() {
-        anyhow::bail!("spectral_resolution: `illuminants`, `bins` and `ranges` each need one entry at least");
+    if let Some((loc, message)) = s.problems().into_iter().next() {
+        anyhow::bail!("{message} (manifest {})", at(&loc));
     }
     let mut illuminants = Vec::new();
     for name in &s.illuminants {
         let spectrum = p.spectrum(&name.value).with_context(|| format!("spectral_resolution: illuminant at {}", at(&name.referenced)))?;
         illuminants.push((name.value.clone(), spectrum));
     }
-    let mut ranges = Vec::new();
-    for r in &s.ranges {
-        let [lo, hi] = r.value;
-        let n = s.bins[0].value.max(1);
-        BoxBins::new(lo, hi, n).with_context(|| format!("spectral_resolution: range at {}", at(&r.referenced)))?;
-        ranges.push((lo, hi));
-    }
-    for b in &s.bins {
-        if b.value == 0 {
-            anyhow::bail!("spectral_resolution: bins at {}: 0 bins; use 1 or more", at(&b.referenced));
-        }
-    }
-    let (hero_spp, hero_trials) = match &s.hero {
-        None => (Vec::new(), 0),
-        Some(h) => {
-            for v in h.spp.iter().chain([&h.trials]) {
-                if v.value == 0 {
-                    anyhow::bail!("spectral_resolution: hero at {}: 0; paths per pixel and trials must be 1 or more", at(&v.referenced));
-                }
-            }
-            (h.spp.iter().map(|v| v.value).collect(), h.trials.value)
-        }
-    };
+    let (hero_spp, hero_trials) = s.hero.as_ref().map_or((Vec::new(), 0), |h| (h.spp.iter().map(|v| v.value).collect(), h.trials.value));
     let params = StudyParams {
         chart: s.chart,
         patches: s.chart.patches().iter().map(|p| (p.name.clone(), p.reflectance.clone())).collect(),
         observer: s.observer,
         illuminants,
         bins: s.bins.iter().map(|b| b.value).collect(),
-        ranges,
+        ranges: s.ranges.iter().map(|r| (r.value[0], r.value[1])).collect(),
         hero_spp,
         hero_trials,
     };
@@ -435,10 +414,10 @@ mod tests {
         let e = plan_yaml(&format!("{base}  illuminants: [B]\n  bins: [9]\n  ranges: [[380, 780]]\n")).err().unwrap();
         assert!(format!("{e:#}").contains("illuminant at line 6, column 17: no spectrum named \"B\""), "{e:#}");
         let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9, 0]\n  ranges: [[380, 780]]\n")).err().unwrap();
-        assert!(e.to_string().contains("bins at line 7, column 13: 0 bins"), "{e:#}");
+        assert!(e.to_string().contains("0 bins; use 1 or more (manifest line 7, column 13)"), "{e:#}");
         let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[780, 380]]\n")).err().unwrap();
-        assert!(format!("{e:#}").contains("range at line 8, column 12") && format!("{e:#}").contains("lo < hi"), "{e:#}");
+        assert!(format!("{e:#}").contains("range [780, 380] nm: the range must have lo < hi (manifest line 8, column 12)"), "{e:#}");
         let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[380, 780]]\n  hero: {{spp: [4], trials: 0}}\n")).err().unwrap();
-        assert!(e.to_string().contains("hero at line 9, column 28: 0"), "{e:#}");
+        assert!(e.to_string().contains("hero: 0; paths per pixel and trials must be 1 or more (manifest line 9, column 28)"), "{e:#}");
     }
 }
