@@ -311,8 +311,10 @@ impl Stage for SpectralResolution {
         }
         let html_path = report.join("spectral_resolution.html");
         std::fs::write(&html_path, html).with_context(|| format!("writing {}", html_path.display()))?;
-        if let Some(worst) = rows.iter().max_by(|a, b| a.max_de00.total_cmp(&b.max_de00)) {
-            ctx.set_meta("worst_max_de00", worst.max_de00);
+        // Headline per illuminant × range: the fewest bins whose worst patch is below 1 ΔE00.
+        for c in bins_curves(&rows) {
+            let enough = c.dots.iter().filter(|(_, max)| *max < 1.0).map(|(n, _)| *n as u64).min();
+            ctx.set_meta(&format!("bins_for_max_de00_below_1 [{}]", c.label), enough.map_or(serde_json::Value::Null, Into::into));
         }
         ctx.set_meta("rows", rows.len());
         ctx.set_meta("build", if cfg!(debug_assertions) { "debug" } else { "release" });
@@ -387,6 +389,7 @@ mod tests {
         assert!(hero[1].rms_de00 < hero[0].rms_de00 && hero[0].ns_per_path > 0.0, "{hero:?}");
         assert!(std::fs::read_to_string(dir.path().join("report/spectral_resolution_hero.svg")).unwrap().contains("paths per pixel"));
         assert_eq!(ctx.meta()["rows"], 6);
+        assert_eq!(ctx.meta()["bins_for_max_de00_below_1 [A, 380–780 nm]"], 32);
     }
 
     fn plan_yaml(yaml: &str) -> anyhow::Result<crate::dag::PlanBuilder> {
