@@ -67,7 +67,7 @@ impl CsvTable {
         let text = std::fs::read_to_string(path).map_err(|e| CsvError {
             file: file.clone(),
             line: None,
-            problem: format!("cannot read the file ({e}); check the path, which is relative to the manifest's directory"),
+            problem: format!("cannot read the file ({e}); check the path"),
         })?;
         CsvTable::parse(&text, &file)
     }
@@ -272,6 +272,21 @@ mod tests {
         assert_eq!(r.warnings.len(), 1);
         assert!(r.warnings[0].to_string().starts_with("chart.csv:3: column `s`: reflectance 1.2 at 500 nm is above 1"), "{}", r.warnings[0]);
         assert_eq!(r.spectrum.outside(), Outside::Hold);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_text_parses_to_finite_increasing_columns_or_a_located_error(text in "(wavelength_nm|nm|)(,[a-z]{0,3}){0,3}(\n[-0-9.,eEnaNif ]{0,16}){0,6}") {
+            match CsvTable::parse(&text, "fuzz.csv") {
+                Ok(t) => {
+                    proptest::prop_assert!(t.wavelengths.windows(2).all(|w| w[0] < w[1]) && t.wavelengths.len() >= 2);
+                    for (_, col) in &t.columns {
+                        proptest::prop_assert!(col.iter().all(|v| v.is_finite()) && col.len() == t.wavelengths.len());
+                    }
+                }
+                Err(e) => proptest::prop_assert!(e.file == "fuzz.csv" && !e.problem.is_empty()),
+            }
+        }
     }
 
     #[test]
