@@ -2,6 +2,8 @@
 //! plans them into the DAG; adding a stage kind means one module here and one line in
 //! [`PLANNERS`].
 
+pub mod render;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -47,7 +49,7 @@ pub type PlanFn = fn(&mut Planner) -> anyhow::Result<()>;
 
 /// Every stage module's planner, in dependency order (a planner may use what earlier ones
 /// added to `Planner::planned`).
-pub const PLANNERS: &[PlanFn] = &[];
+pub const PLANNERS: &[PlanFn] = &[render::plan];
 
 /// Plans every stage one manifest (variant) asks for.
 pub fn plan(manifest: &Manifest, dir: &Path, experiment: &str, builder: &mut PlanBuilder) -> anyhow::Result<BTreeMap<String, NodeId>> {

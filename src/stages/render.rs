@@ -1,0 +1,497 @@
+//! The render stage: the `scene`, `camera` and `render` sections → a multi-layer EXR
+//! (camera RGB, XYZ, luminance, variance, samples), an sRGB preview and a JSON record of
+//! time and counts. Names are checked and spectra resolved at plan time, so the key covers
+//! every spectrum's content; mesh files are hashed as the stage's files.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context as _;
+use glam::{DMat4, DVec3};
+use serde::{Deserialize, Serialize};
+
+use super::Planner;
+use crate::manifest::camera::CameraSection;
+use crate::manifest::render::{RenderSection, SpectralSpec};
+use crate::manifest::scene::{MaterialSpec, Quantity, ShapeSpec, TransformSpec, ViewSpec};
+use crate::render::camera::{Camera, ThinLens};
+use crate::render::film::Sampling;
+use crate::render::image::render_image;
+use crate::render::integrator::Transport;
+use crate::render::light::{EmitterStrength, radiance_factor};
+use crate::render::mesh::load_obj;
+use crate::render::output::{auto_exposure, write_exr_file, write_png_preview};
+use crate::render::scene::{Emitter, Scene, SceneBuilder};
+use crate::render::sensor::{self, LUMINANCE};
+use crate::render::shape::Shape;
+use crate::render::spectral::Representation;
+use crate::render::sphere::Sphere;
+use crate::render::triangle::Triangle;
+use crate::spectrum::csv::CsvTable;
+use crate::spectrum::xyz::emissive_xyz;
+use crate::spectrum::{BoxBins, Outside, Sensitivities, Spectrum};
+use crate::stage::{Stage, StageContext};
+
+/// An object with its spectra resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectParams {
+    /// Name for messages.
+    pub name: String,
+    /// Geometry in scene units (mesh paths relative to the manifest).
+    pub shape: ShapeSpec,
+    /// Material name (checked to exist).
+    pub material: String,
+    /// Emission, if any.
+    pub emission: Option<EmissionParams>,
+    /// Object transform.
+    pub transform: Option<TransformSpec>,
+}
+
+/// Emission with its spectrum resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EmissionParams {
+    /// The spectrum.
+    pub spectrum: Spectrum,
+    /// What it gives.
+    pub quantity: Quantity,
+    /// Factor on it.
+    pub scale: f64,
+    /// Both sides emit.
+    pub two_sided: bool,
+}
+
+/// Everything the render computes from; its JSON is the stage key's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RenderParams {
+    /// Metres per scene unit.
+    pub metres_per_unit: f64,
+    /// Lambertian reflectance per material name.
+    pub materials: BTreeMap<String, Spectrum>,
+    /// The objects.
+    pub objects: Vec<ObjectParams>,
+    /// Camera pose and optics.
+    pub view: ViewSpec,
+    /// The camera's sensitivities.
+    pub sensitivities: Sensitivities,
+    /// Sampling and transport.
+    pub render: RenderSection,
+}
+
+/// The render stage.
+pub struct RenderStage {
+    /// Parameters (the key).
+    pub params: RenderParams,
+    /// The manifest's directory, for mesh paths.
+    pub dir: PathBuf,
+}
+
+/// What `render.json` records.
+#[derive(Debug, Clone, Serialize)]
+pub struct RenderRecord {
+    /// Wall-clock seconds of the render loop.
+    pub seconds: f64,
+    /// Paths, rays and invalid samples.
+    pub counters: crate::render::integrator::Counters,
+    /// Rays per second.
+    pub rays_per_second: f64,
+    /// Camera paths per second.
+    pub paths_per_second: f64,
+    /// The factor applied to camera raw.
+    pub exposure: f64,
+    /// The preview's factor on XYZ (m²/cd): mean luminance → 0.18.
+    pub preview_exposure: f64,
+    /// Mean luminance of the image (cd/m²).
+    pub mean_luminance: f64,
+}
+
+/// A Spanned value's place, for messages.
+fn at<T>(p: &Planner, s: &serde_saphyr::Spanned<T>) -> String {
+    format!("{}.yaml:{}:{}", p.experiment, s.referenced.line(), s.referenced.column())
+}
+
+/// Plans the render stage when the manifest has `scene:` and `render:`.
+pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
+    let (Some(scene), Some(render)) = (&p.manifest.scene, &p.manifest.render) else { return Ok(()) };
+    let camera = p.manifest.camera.as_ref().context("`render:` needs a `camera:` section giving the sensitivities (e.g. `camera: {csv: {file: ../data/cameras/NAME.csv}}`)")?;
+    let sensitivities = match camera {
+        CameraSection::Csv { file } => read_sensitivities(&p.dir.join(&file.value)).with_context(|| format!("{}: camera sensitivities", at(p, file)))?,
+    };
+    let mut materials = BTreeMap::new();
+    for (name, m) in &scene.materials {
+        let MaterialSpec::Lambertian { reflectance } = m;
+        let s = p.spectrum(&reflectance.value).with_context(|| format!("{}: material {name:?}", at(p, reflectance)))?;
+        materials.insert(name.clone(), s);
+    }
+    let mut objects = Vec::new();
+    for (i, o) in scene.objects.iter().enumerate() {
+        let name = o.name.clone().unwrap_or_else(|| format!("object {}", i + 1));
+        if !materials.contains_key(&o.material.value) {
+            let known: Vec<&str> = materials.keys().map(String::as_str).collect();
+            anyhow::bail!("{}: {name}: no material {:?} in `scene.materials` (defined: {})", at(p, &o.material), o.material.value, known.join(", "));
+        }
+        let emission = match &o.emission {
+            None => None,
+            Some(e) => Some(EmissionParams {
+                spectrum: p.spectrum(&e.spectrum.value).with_context(|| format!("{}: emission of {name}", at(p, &e.spectrum)))?,
+                quantity: e.quantity,
+                scale: e.scale,
+                two_sided: e.two_sided,
+            }),
+        };
+        if let ShapeSpec::Mesh { file, .. } = &o.shape.value {
+            anyhow::ensure!(p.dir.join(file).is_file(), "{}: {name}: mesh file {file:?} not found (paths are relative to the manifest)", at(p, &o.shape));
+        }
+        objects.push(ObjectParams { name, shape: o.shape.value.clone(), material: o.material.value.clone(), emission, transform: o.transform.clone() });
+    }
+    let params = RenderParams {
+        metres_per_unit: scene.units.metres(),
+        materials,
+        objects,
+        view: scene.view.clone(),
+        sensitivities,
+        render: render.clone(),
+    };
+    // Fail at plan time on what can be checked without rendering.
+    build_camera(&params)?;
+    representation(&params.render.spectral)?;
+    let stage = RenderStage { params, dir: p.dir.to_path_buf() };
+    p.add("render", Box::new(stage), Vec::new());
+    Ok(())
+}
+
+/// Reads `wavelength_nm,r,g,b` sensitivities (zero outside the table).
+pub fn read_sensitivities(path: &Path) -> anyhow::Result<Sensitivities> {
+    let t = CsvTable::read(path)?;
+    let ch = |c: &str| t.spectrum(c, Outside::Zero);
+    Ok(Sensitivities { channels: [ch("r")?, ch("g")?, ch("b")?] })
+}
+
+/// The spectral representation a section asks for.
+pub fn representation(s: &SpectralSpec) -> anyhow::Result<Representation> {
+    Ok(match *s {
+        SpectralSpec::Bins { count, lo_nm, hi_nm } => Representation::Bins(BoxBins::new(lo_nm, hi_nm, count)?),
+        SpectralSpec::Hero(sampler) => Representation::Hero(sampler),
+    })
+}
+
+/// The camera in metres.
+pub fn build_camera(p: &RenderParams) -> anyhow::Result<Camera> {
+    let v = &p.view;
+    let m = p.metres_per_unit;
+    let pos = DVec3::from(v.position) * m;
+    let target = match (v.look_at, v.direction) {
+        (Some(t), None) => DVec3::from(t) * m,
+        (None, Some(d)) => pos + DVec3::from(d),
+        _ => anyhow::bail!("scene.view: give exactly one of `look_at` and `direction`"),
+    };
+    let fov = match (v.fov_deg, v.focal_length_mm, v.film_mm) {
+        (Some(f), None, None) => f,
+        (None, Some(f), Some(film)) => Camera::fov_from_film(film, f),
+        _ => anyhow::bail!("scene.view: give `fov_deg`, or `focal_length_mm` with `film_mm`"),
+    };
+    let lens = match &v.lens {
+        None => None,
+        Some(l) => {
+            let radius = match (l.f_number, l.aperture_radius, v.focal_length_mm) {
+                (Some(n), None, Some(f)) => f * 1e-3 / (2.0 * n),
+                (None, Some(r), _) => r * m,
+                _ => anyhow::bail!("scene.view.lens: give `aperture_radius`, or `f_number` with the view's `focal_length_mm`"),
+            };
+            Some(ThinLens { radius, focus_distance: l.focus_distance * m })
+        }
+    };
+    let [w, h] = p.render.resolution;
+    Ok(Camera::look_at(pos, target, DVec3::from(v.up), fov, w, h, lens)?)
+}
+
+fn transform_matrix(t: &Option<TransformSpec>, metres: f64) -> DMat4 {
+    let mut mat = DMat4::IDENTITY;
+    if let Some(t) = t {
+        if let Some(s) = t.scale {
+            mat = DMat4::from_scale(DVec3::splat(s)) * mat;
+        }
+        if let Some(r) = &t.rotate {
+            mat = DMat4::from_axis_angle(DVec3::from(r.axis).normalize(), r.degrees.to_radians()) * mat;
+        }
+        if let Some(tr) = t.translate {
+            mat = DMat4::from_translation(DVec3::from(tr)) * mat;
+        }
+    }
+    DMat4::from_scale(DVec3::splat(metres)) * mat
+}
+
+/// Builds the scene in metres. Meshes are read relative to `dir`.
+pub fn build_scene(p: &RenderParams, dir: &Path) -> anyhow::Result<Scene> {
+    let mut b = SceneBuilder::default();
+    let mut material_ids = BTreeMap::new();
+    for (name, r) in &p.materials {
+        material_ids.insert(name.as_str(), b.material(name, r.clone())?);
+    }
+    let mut meshes: BTreeMap<&str, Vec<crate::render::mesh::MeshObject>> = BTreeMap::new();
+    for o in &p.objects {
+        let mat = transform_matrix(&o.transform, p.metres_per_unit);
+        let tri = |v: [[f64; 3]; 3]| Shape::Triangle(Triangle { p: v.map(|x| mat.transform_point3(DVec3::from(x))) });
+        let shapes: Vec<Shape> = match &o.shape {
+            ShapeSpec::Triangle { vertices } => vec![tri(*vertices)],
+            ShapeSpec::Quad { vertices: [a, b2, c, d] } => vec![tri([*a, *b2, *c]), tri([*a, *c, *d])],
+            ShapeSpec::Sphere { center, radius } => {
+                let s = o.transform.as_ref().and_then(|t| t.scale).unwrap_or(1.0);
+                vec![Shape::Sphere(Sphere { center: mat.transform_point3(DVec3::from(*center)), radius: radius * s * p.metres_per_unit })]
+            }
+            ShapeSpec::Mesh { file, objects } => {
+                if !meshes.contains_key(file.as_str()) {
+                    meshes.insert(file, load_obj(&dir.join(file))?);
+                }
+                let all = &meshes[file.as_str()];
+                if let Some(wanted) = objects
+                    && let Some(missing) = wanted.iter().find(|w| !all.iter().any(|m| &m.name == *w))
+                {
+                    let have: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
+                    anyhow::bail!("{}: {file} has no object {missing:?} (it has: {})", o.name, have.join(", "));
+                }
+                all.iter()
+                    .filter(|m| objects.as_ref().is_none_or(|w| w.contains(&m.name)))
+                    .flat_map(|m| m.triangles.iter().map(|t| tri(t.p.map(|v| v.to_array()))))
+                    .collect()
+            }
+        };
+        anyhow::ensure!(!shapes.is_empty(), "{}: the shape has no triangles", o.name);
+        let emitter = match &o.emission {
+            None => None,
+            Some(e) => {
+                let area: f64 = shapes.iter().map(Shape::area).sum();
+                let sides = if e.two_sided { 2 } else { 1 };
+                let factor = match e.quantity {
+                    Quantity::Radiance => radiance_factor(EmitterStrength::Radiance, area, sides),
+                    Quantity::Exitance => radiance_factor(EmitterStrength::Exitance, area, sides),
+                    Quantity::Power => radiance_factor(EmitterStrength::Power, area, sides),
+                    Quantity::LuminousPower => {
+                        let y = emissive_xyz(&e.spectrum, p.render.observer).y;
+                        anyhow::ensure!(y > 0.0, "{}: the emission spectrum has no luminance, so a luminous power cannot scale it", o.name);
+                        1.0 / (y * std::f64::consts::PI * area * sides as f64)
+                    }
+                };
+                Some(Emitter { radiance: e.spectrum.scaled(e.scale * factor), two_sided: e.two_sided })
+            }
+        };
+        for (i, s) in shapes.into_iter().enumerate() {
+            b.shape(&format!("{} (triangle {})", o.name, i + 1), s, material_ids[o.material.as_str()], emitter.as_ref())?;
+        }
+    }
+    Ok(b.build())
+}
+
+impl Stage for RenderStage {
+    fn kind(&self) -> &'static str {
+        "render"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("render params serialise")
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = self
+            .params
+            .objects
+            .iter()
+            .filter_map(|o| match &o.shape {
+                ShapeSpec::Mesh { file, .. } => Some(self.dir.join(file)),
+                _ => None,
+            })
+            .collect();
+        files.sort();
+        files.dedup();
+        files
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
+        let p = &self.params;
+        let scene = build_scene(p, &self.dir)?;
+        let camera = build_camera(p)?;
+        let repr = representation(&p.render.spectral)?;
+        let [w, h] = p.render.resolution;
+        let bar = ctx.progress().clone();
+        bar.set_length(u64::from(w) * u64::from(h));
+        let transport = Transport { max_depth: p.render.max_depth.max(1), rr_depth: p.render.rr_depth, strategy: p.render.strategy };
+        let start = Instant::now();
+        let (film, counters) = render_image(
+            &scene,
+            &camera,
+            repr,
+            sensor::responses(&p.sensitivities, p.render.observer),
+            Sampling { spp: p.render.spp.max(1), seed: p.render.seed },
+            transport,
+            &|n| bar.inc(n),
+        )?;
+        let seconds = start.elapsed().as_secs_f64();
+        bar.finish_and_clear();
+        let exposure = p.render.exposure.map_or(1.0, |e| e.factor());
+        write_exr_file(&ctx.out_dir().join("render.exr"), w, h, sensor::exr_layers(&film, exposure))?;
+        let xyz: Vec<[f64; 3]> = film.mean.iter().map(|m| [m[3], m[4], m[5]]).collect();
+        let preview_exposure = auto_exposure(&xyz);
+        write_png_preview(&ctx.out_dir().join("preview.png"), w, h, &xyz, preview_exposure)?;
+        let mean_luminance = film.mean.iter().map(|m| m[LUMINANCE]).sum::<f64>() / film.mean.len() as f64;
+        let record = RenderRecord {
+            seconds,
+            counters,
+            rays_per_second: counters.rays as f64 / seconds,
+            paths_per_second: counters.paths as f64 / seconds,
+            exposure,
+            preview_exposure,
+            mean_luminance,
+        };
+        ctx.write_json("render.json", &record)?;
+        ctx.set_meta("seconds", seconds);
+        ctx.set_meta("paths", counters.paths);
+        ctx.set_meta("rays", counters.rays);
+        ctx.set_meta("invalid_samples", counters.invalid);
+        ctx.set_meta("mean_luminance_cd_m2", mean_luminance);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::manifest::render::SpectralSpec;
+    use crate::manifest::scene::Units;
+    use crate::render::film::Film;
+    use crate::render::integrator::{Counters, Strategy};
+    use crate::render::sensor::CHANNELS;
+    use crate::spectrum::WavelengthSampler;
+
+    const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data");
+
+    /// The Cornell box as `experiments/cornell_box.yaml` declares it.
+    pub(crate) fn cornell(resolution: u32, spp: u32, spectral: SpectralSpec) -> RenderParams {
+        let refl = CsvTable::read(&Path::new(DATA).join("cornell_box/reflectance_4nm.csv")).unwrap();
+        let lamp = CsvTable::read(&Path::new(DATA).join("cornell_box/light_emission.csv")).unwrap();
+        let materials = ["white", "red", "green"].into_iter().map(|m| (m.to_string(), refl.reflectance(m).unwrap().spectrum)).collect();
+        let mesh = |names: &[&str]| ShapeSpec::Mesh { file: "cornell_box/cornell_box.obj".into(), objects: Some(names.iter().map(|s| s.to_string()).collect()) };
+        let object = |name: &str, names: &[&str], material: &str| ObjectParams { name: name.into(), shape: mesh(names), material: material.into(), emission: None, transform: None };
+        let mut light = object("light", &["light"], "white");
+        light.emission = Some(EmissionParams { spectrum: lamp.spectrum("emission", Outside::Zero).unwrap(), quantity: Quantity::Radiance, scale: 1.0, two_sided: false });
+        light.transform = Some(TransformSpec { scale: None, rotate: None, translate: Some([0.0, -0.1, 0.0]) });
+        RenderParams {
+            metres_per_unit: Units::Millimetres.metres(),
+            materials,
+            objects: vec![
+                object("white walls", &["floor", "ceiling", "back_wall"], "white"),
+                object("green wall", &["right_wall"], "green"),
+                object("red wall", &["left_wall"], "red"),
+                light,
+                object("blocks", &["short_block", "tall_block"], "white"),
+            ],
+            view: ViewSpec {
+                position: [278.0, 273.0, -800.0],
+                look_at: None,
+                direction: Some([0.0, 0.0, 1.0]),
+                up: [0.0, 1.0, 0.0],
+                fov_deg: None,
+                focal_length_mm: Some(35.0),
+                film_mm: Some(25.0),
+                lens: None,
+            },
+            sensitivities: read_sensitivities(&Path::new(DATA).join("cameras/rawtoaces_nikon_d810.csv")).unwrap(),
+            render: RenderSection {
+                resolution: [resolution, resolution],
+                spp,
+                max_depth: 8,
+                rr_depth: 5,
+                seed: 0,
+                spectral,
+                strategy: Strategy::Mis,
+                exposure: None,
+                observer: crate::spectrum::Observer::Cie1931TwoDegree,
+            },
+        }
+    }
+
+    pub(crate) fn render_params(p: &RenderParams) -> (Film<CHANNELS>, Counters) {
+        let scene = build_scene(p, Path::new(DATA)).unwrap();
+        let camera = build_camera(p).unwrap();
+        let t = Transport { max_depth: p.render.max_depth, rr_depth: p.render.rr_depth, strategy: p.render.strategy };
+        let s = Sampling { spp: p.render.spp, seed: p.render.seed };
+        render_image(&scene, &camera, representation(&p.render.spectral).unwrap(), sensor::responses(&p.sensitivities, p.render.observer), s, t, &|_| {}).unwrap()
+    }
+
+    fn bins16() -> SpectralSpec {
+        SpectralSpec::Bins { count: 16, lo_nm: 380.0, hi_nm: 780.0 }
+    }
+
+    /// Which object each pixel's centre sees (index into `cornell().objects`), by shape ranges.
+    fn object_masks(p: &RenderParams) -> Vec<Option<usize>> {
+        let scene = build_scene(p, Path::new(DATA)).unwrap();
+        let camera = build_camera(p).unwrap();
+        let counts = [6, 2, 2, 2, 20];
+        let owner = |shape: u32| {
+            let mut acc = 0;
+            counts.iter().position(|c| {
+                acc += c;
+                (shape as usize) < acc
+            })
+        };
+        let [w, h] = p.render.resolution;
+        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| scene.bvh.intersect(&camera.ray(x, y, [0.5, 0.5], [0.5, 0.5])).and_then(|hit| owner(hit.shape))).collect()
+    }
+
+    /// Low spp renders without NaN/Inf, and every wall's mean luminance agrees with a
+    /// higher-spp render within 5 combined standard errors; for bins and hero.
+    #[test]
+    fn cornell_low_spp_matches_high_spp_per_wall() {
+        for spectral in [bins16(), SpectralSpec::Hero(WavelengthSampler::Visible)] {
+            let low = cornell(24, 8, spectral.clone());
+            let high = cornell(24, 64, spectral.clone());
+            let (fl, cl) = render_params(&low);
+            let (fh, ch) = render_params(&high);
+            assert_eq!((cl.invalid, ch.invalid), (0, 0));
+            assert!(fl.mean.iter().flatten().all(|v| v.is_finite()));
+            let masks = object_masks(&low);
+            for (obj, name) in ["white walls", "green wall", "red wall", "light", "blocks"].iter().enumerate() {
+                let px: Vec<usize> = (0..masks.len()).filter(|&i| masks[i] == Some(obj)).collect();
+                assert!(px.len() >= 4, "{name} covers {} pixels", px.len());
+                let n = px.len() as f64;
+                let stat = |f: &Film<CHANNELS>| (px.iter().map(|&i| f.mean[i][LUMINANCE]).sum::<f64>() / n, px.iter().map(|&i| f.variance[i]).sum::<f64>().sqrt() / n);
+                let ((ml, sl), (mh, sh)) = (stat(&fl), stat(&fh));
+                assert!((ml - mh).abs() < 5.0 * (sl * sl + sh * sh).sqrt(), "{spectral:?} {name}: {ml} ± {sl} vs {mh} ± {sh}");
+                assert!(ml > 0.0);
+            }
+        }
+    }
+
+    /// 1 thread and 2 threads write identical EXR bytes.
+    #[test]
+    fn one_and_two_threads_give_identical_exr_bytes() {
+        let p = cornell(20, 4, SpectralSpec::Hero(WavelengthSampler::Visible));
+        let bytes = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let (film, _) = pool.install(|| render_params(&p));
+            let mut out = std::io::Cursor::new(Vec::new());
+            crate::render::output::write_exr(&mut out, 20, 20, sensor::exr_layers(&film, 1.0)).unwrap();
+            out.into_inner()
+        };
+        assert_eq!(bytes(1), bytes(2));
+    }
+
+    /// Red wall reflects red: the camera's R/G ratio there beats the white walls'.
+    #[test]
+    fn the_red_wall_is_red_in_camera_rgb() {
+        let p = cornell(16, 8, bins16());
+        let (film, _) = render_params(&p);
+        let masks = object_masks(&p);
+        let ratio = |obj| {
+            let px: Vec<usize> = (0..masks.len()).filter(|&i| masks[i] == Some(obj)).collect();
+            let r: f64 = px.iter().map(|&i| film.mean[i][0]).sum();
+            let g: f64 = px.iter().map(|&i| film.mean[i][1]).sum();
+            r / g
+        };
+        assert!(ratio(2) > 2.0 * ratio(0), "red {} white {}", ratio(2), ratio(0));
+        assert!(ratio(1) < 0.7 * ratio(0), "green {} white {}", ratio(1), ratio(0));
+    }
+}
