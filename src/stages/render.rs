@@ -422,7 +422,73 @@ pub(crate) mod tests {
     }
 
     fn bins16() -> SpectralSpec {
-        SpectralSpec::Bins { count: 16, lo_nm: 380.0, hi_nm: 780.0 }
+        SpectralSpec::Bins { count: 16, lo_nm: 400.0, hi_nm: 700.0 }
+    }
+
+    /// `experiments/cornell_box.yaml` plans exactly the scene these tests render (so the
+    /// tests cover the experiment), and its stage runs and writes readable outputs.
+    #[test]
+    fn the_cornell_experiment_plans_and_runs() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"));
+        let text = std::fs::read_to_string(dir.join("cornell_box.yaml")).unwrap();
+        let mut manifest: crate::manifest::Manifest = serde_saphyr::from_str(&text).unwrap();
+        let mut builder = crate::dag::PlanBuilder::default();
+        crate::stages::plan(&manifest, dir, "cornell_box", &mut builder).unwrap();
+        let stage = &builder.nodes().iter().find(|n| n.stage.kind() == "render").unwrap().stage;
+        let planned: RenderParams = serde_json::from_value(stage.params()).unwrap();
+        let mut expected = cornell(256, 256, bins16());
+        // The YAML's paths are relative to experiments/.
+        for o in &mut expected.objects {
+            if let ShapeSpec::Mesh { file, .. } = &mut o.shape {
+                *file = format!("../data/{file}");
+            }
+        }
+        assert_eq!(planned, expected);
+
+        // The same manifest at a tiny size, run through a stage context.
+        let r = manifest.render.as_mut().unwrap();
+        r.resolution = [8, 8];
+        r.spp = 2;
+        let mut builder = crate::dag::PlanBuilder::default();
+        crate::stages::plan(&manifest, dir, "cornell_box", &mut builder).unwrap();
+        let node = builder.nodes().iter().find(|n| n.stage.kind() == "render").unwrap();
+        assert!(node.stage.files().iter().any(|f| f.ends_with("cornell_box.obj")));
+        let out = tempfile::tempdir().unwrap();
+        let mut ctx = StageContext::new(BTreeMap::new(), out.path().to_path_buf(), indicatif::ProgressBar::hidden());
+        node.stage.run(&mut ctx).unwrap();
+        assert_eq!(ctx.meta()["invalid_samples"], 0);
+        let exr = exr::prelude::read_all_flat_layers_from_file(out.path().join("render.exr")).unwrap();
+        assert_eq!(exr.layer_data.len(), 5);
+        assert!(image::open(out.path().join("preview.png")).is_ok());
+        let record: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("render.json")).unwrap()).unwrap();
+        assert!(record["mean_luminance"].as_f64().unwrap() > 0.0);
+    }
+
+    /// Plan-time errors name the place and what to do.
+    #[test]
+    fn bad_manifests_fail_at_plan_time_with_a_location() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"));
+        let text = std::fs::read_to_string(dir.join("cornell_box.yaml")).unwrap();
+        for (from, to, want) in [
+            ("      material: green", "      material: greeen", "no material \"greeen\""),
+            ("objects: [light]", "objects: [lamp]", "no object \"lamp\""),
+            ("reflectance: red}", "reflectance: rose}", "rose"),
+            ("count: 16", "count: 0", "one bin"),
+        ] {
+            let manifest: crate::manifest::Manifest = serde_saphyr::from_str(&text.replace(from, to)).unwrap();
+            let mut builder = crate::dag::PlanBuilder::default();
+            let err = match crate::stages::plan(&manifest, dir, "cornell_box", &mut builder) {
+                Err(e) => format!("{e:#}"),
+                // Mesh contents are read when the stage runs.
+                Ok(_) => {
+                    let node = builder.nodes().iter().find(|n| n.stage.kind() == "render").unwrap();
+                    let out = tempfile::tempdir().unwrap();
+                    let mut ctx = StageContext::new(BTreeMap::new(), out.path().to_path_buf(), indicatif::ProgressBar::hidden());
+                    format!("{:#}", node.stage.run(&mut ctx).unwrap_err())
+                }
+            };
+            assert!(err.contains(want), "{to}: {err}");
+        }
     }
 
     /// Which object each pixel's centre sees (index into `cornell().objects`), by shape ranges.
