@@ -21,6 +21,7 @@ use obvhs::ray::{Ray as BvhRay, RayHit};
 
 use super::ray::Ray;
 use super::shape::{Shape, SurfacePoint};
+use super::triangle::ShearedRay;
 
 /// The BVH with the shapes in its leaf order.
 pub struct Bvh {
@@ -88,10 +89,12 @@ impl Bvh {
         let mut best: Option<(usize, f64)> = None;
         let mut hit = RayHit::none();
         let mut ray64 = *ray;
+        let mut sheared = ShearedRay::new(ray);
         let (bvh_ray, k) = self.bvh_ray(ray);
-        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.shapes[i].intersect_t(&ray64) {
+        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.shapes[i].intersect_t_sheared(&ray64, &sheared) {
             Some(t) => {
                 ray64.t_max = t;
+                sheared = sheared.with_t_max(t);
                 best = Some((i, t));
                 ((1.0 + k * t) as f32).next_up()
             }
@@ -107,8 +110,9 @@ impl Bvh {
         if self.shapes.is_empty() {
             return false;
         }
+        let sheared = ShearedRay::new(ray);
         !self.cwbvh.ray_traverse_miss(self.bvh_ray(ray).0, |_, i| {
-            if self.shapes[i].intersect_t(ray).is_some() { 0.0 } else { f32::INFINITY }
+            if self.shapes[i].intersect_t_sheared(ray, &sheared).is_some() { 0.0 } else { f32::INFINITY }
         })
     }
 }

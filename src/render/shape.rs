@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use super::ray::{ErrorPoint, Ray};
 use super::sphere::Sphere;
-use super::triangle::Triangle;
+use super::triangle::{ShearedRay, Triangle};
 
 /// A triangle or an analytic sphere.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,8 +50,14 @@ impl Shape {
 
     /// Only the ray parameter of the nearest hit (cheaper; for traversal and shadow rays).
     pub fn intersect_t(&self, ray: &Ray) -> Option<f64> {
+        self.intersect_t_sheared(ray, &ShearedRay::new(ray))
+    }
+
+    /// [`Shape::intersect_t`] with the ray's shear for triangles computed once by the caller
+    /// (`sheared` must be `ray`'s, with the same `t_max`).
+    pub fn intersect_t_sheared(&self, ray: &Ray, sheared: &ShearedRay) -> Option<f64> {
         match self {
-            Shape::Triangle(tri) => tri.intersect(ray).map(|h| h.t),
+            Shape::Triangle(tri) => tri.intersect_sheared(sheared).map(|h| h.t),
             Shape::Sphere(s) => s.intersect(ray),
         }
     }

@@ -22,6 +22,51 @@ pub struct TriangleHit {
     pub t: f64,
 }
 
+/// A ray translated to the origin, permuted so its largest axis is z and sheared to point
+/// along +z (Woop et al. 2013): the per-ray half of the watertight test.
+#[derive(Clone, Copy, Debug)]
+pub struct ShearedRay {
+    o: DVec3,
+    k: [usize; 3],
+    sx: f64,
+    sy: f64,
+    sz: f64,
+    t_max: f64,
+}
+
+impl ShearedRay {
+    /// The transform of `ray`.
+    pub fn new(ray: &Ray) -> ShearedRay {
+        let kz = ray.d.abs().max_position();
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
+        let d = DVec3::new(ray.d[kx], ray.d[ky], ray.d[kz]);
+        ShearedRay { o: ray.o, k: [kx, ky, kz], sx: -d.x / d.z, sy: -d.y / d.z, sz: 1.0 / d.z, t_max: ray.t_max }
+    }
+
+    /// The same ray with another far end.
+    pub fn with_t_max(self, t_max: f64) -> ShearedRay {
+        ShearedRay { t_max, ..self }
+    }
+
+    /// A vertex in the ray's frame (z not yet scaled by 1/d_z).
+    #[inline]
+    fn shear(&self, p: DVec3) -> DVec3 {
+        let q = p - self.o;
+        let q = DVec3::new(q[self.k[0]], q[self.k[1]], q[self.k[2]]);
+        DVec3::new(q.x + self.sx * q.z, q.y + self.sy * q.z, q.z)
+    }
+}
+
+/// a·b − c·d with its exact sign: the plain products when the result is certainly larger than
+/// their rounding error (|e| > 4ε(|ab| + |cd|)), otherwise the compensated form.
+#[inline]
+fn edge(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    let (ab, cd) = (a * b, c * d);
+    let e = ab - cd;
+    if e.abs() > 4.0 * super::ray::EPS * (ab.abs() + cd.abs()) { e } else { difference_of_products(a, b, c, d) }
+}
+
 impl Triangle {
     /// |(p1−p0)×(p2−p0)| / 2.
     pub fn area(&self) -> f64 {
@@ -45,27 +90,17 @@ impl Triangle {
     /// vertex hit at least one of the triangles sharing it: the edge functions are computed
     /// with the exact sign, identically for both triangles.
     pub fn intersect(&self, ray: &Ray) -> Option<TriangleHit> {
+        self.intersect_sheared(&ShearedRay::new(ray))
+    }
+
+    /// [`Triangle::intersect`] with the per-ray part of the transform done once.
+    pub fn intersect_sheared(&self, r: &ShearedRay) -> Option<TriangleHit> {
         let [p0, p1, p2] = self.p;
-        if (p2 - p0).cross(p1 - p0).length_squared() == 0.0 {
-            return None;
-        }
-        // Translate to the ray origin, permute so that the ray's largest axis is z, and
-        // shear so the ray points along +z.
-        let kz = ray.d.abs().max_position();
-        let kx = (kz + 1) % 3;
-        let ky = (kx + 1) % 3;
-        let permute = |v: DVec3| DVec3::new(v[kx], v[ky], v[kz]);
-        let d = permute(ray.d);
-        let (sx, sy, sz) = (-d.x / d.z, -d.y / d.z, 1.0 / d.z);
-        let shear = |p: DVec3| {
-            let q = permute(p - ray.o);
-            DVec3::new(q.x + sx * q.z, q.y + sy * q.z, q.z)
-        };
-        let (mut p0t, mut p1t, mut p2t) = (shear(p0), shear(p1), shear(p2));
+        let (mut p0t, mut p1t, mut p2t) = (r.shear(p0), r.shear(p1), r.shear(p2));
         // Edge functions: twice the signed areas of the sub-triangles opposite each vertex.
-        let e0 = difference_of_products(p1t.x, p2t.y, p1t.y, p2t.x);
-        let e1 = difference_of_products(p2t.x, p0t.y, p2t.y, p0t.x);
-        let e2 = difference_of_products(p0t.x, p1t.y, p0t.y, p1t.x);
+        let e0 = edge(p1t.x, p2t.y, p1t.y, p2t.x);
+        let e1 = edge(p2t.x, p0t.y, p2t.y, p0t.x);
+        let e2 = edge(p0t.x, p1t.y, p0t.y, p1t.x);
         if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
             return None;
         }
@@ -73,14 +108,14 @@ impl Triangle {
         if det == 0.0 {
             return None;
         }
-        p0t.z *= sz;
-        p1t.z *= sz;
-        p2t.z *= sz;
+        p0t.z *= r.sz;
+        p1t.z *= r.sz;
+        p2t.z *= r.sz;
         let t_scaled = e0 * p0t.z + e1 * p1t.z + e2 * p2t.z;
-        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < ray.t_max * det) {
+        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < r.t_max * det) {
             return None;
         }
-        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > ray.t_max * det) {
+        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > r.t_max * det) {
             return None;
         }
         let inv_det = 1.0 / det;
