@@ -76,7 +76,7 @@ fn p_value(cells: &mut [(f64, f64)], n: f64) -> f64 {
     let (mut chi2, mut dof) = (0.0, 0i64);
     let (mut pool_e, mut pool_o) = (0.0, 0.0);
     for &(e, o) in cells.iter() {
-        if !(e >= 0.0) || !e.is_finite() {
+        if e.is_nan() || e < 0.0 || e.is_infinite() {
             return 0.0;
         }
         if e == 0.0 {

@@ -109,8 +109,8 @@ fn render_pixel<const N: usize, const K: usize>(
         let (v, dropped) = tracer.setup.respond(&l, &lambdas);
         counters.invalid += dropped as u64;
         if v.iter().all(|c| c.is_finite()) {
-            for k in 0..K {
-                acc.sum[k] += v[k];
+            for (a, x) in acc.sum.iter_mut().zip(v) {
+                *a += x;
             }
             acc.tracked_sq += v[tracked] * v[tracked];
         } else {

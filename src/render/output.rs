@@ -90,8 +90,8 @@ mod tests {
     fn srgb_white_and_exposure() {
         // D65 white with Y = 1 maps to sRGB (1, 1, 1).
         let d65 = [0.95047, 1.0, 1.08883];
-        for k in 0..3 {
-            let lin: f64 = (0..3).map(|j| XYZ_TO_SRGB[k][j] * d65[j]).sum();
+        for row in XYZ_TO_SRGB {
+            let lin: f64 = (0..3).map(|j| row[j] * d65[j]).sum();
             assert!((lin - 1.0).abs() < 2e-3);
         }
         assert!((srgb_encode(1.0) - 1.0).abs() < 1e-12 && (srgb_encode(0.5) - 0.7354).abs() < 1e-4);
