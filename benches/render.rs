@@ -8,7 +8,7 @@
 //! the sample count; the reference's own noise (spp_ref/spp_test times smaller) is
 //! subtracted from the measured relMSE.
 //!
-//! Environment: `BENCH_SPP` (default 64), `BENCH_REF_SPP` (default 1024), `BENCH_RES` (256).
+//! Environment: `BENCH_SPP` (default 16), `BENCH_REF_SPP` (default 256), `BENCH_RES` (256).
 
 use std::path::Path;
 use std::time::Instant;
@@ -61,7 +61,7 @@ fn rel_mse(x: &Film<CHANNELS>, r: &Film<CHANNELS>) -> f64 {
 }
 
 fn main() {
-    let (spp, ref_spp, res) = (env("BENCH_SPP", 64), env("BENCH_REF_SPP", 1024), env("BENCH_RES", 256));
+    let (spp, ref_spp, res) = (env("BENCH_SPP", 16), env("BENCH_REF_SPP", 256), env("BENCH_RES", 256));
     let p = params(res);
     println!("Cornell box {res}×{res}, max depth {}, RR from {}, {} threads; test {spp} spp, reference {ref_spp} spp", p.render.max_depth, p.render.rr_depth, rayon::current_num_threads());
     println!("| representation | spp | seconds | Mpaths/s | Mrays/s | rays/path | relMSE | relMSE × s | invalid |");

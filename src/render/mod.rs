@@ -1,5 +1,14 @@
 //! The spectral Monte Carlo path tracer: scenes, acceleration, cameras, materials, lights,
 //! sampling, transport and film. It knows nothing of manifests or the cache.
+//!
+//! # Pieces
+//! - Geometry in f64: [`ray`] (error bounds, robust spawning, frames), [`triangle`]
+//!   (watertight test), [`sphere`], [`shape`], [`mesh`] (OBJ), [`bvh`] (obvhs CWBVH).
+//! - Sampling: [`sampler`] (per-pixel Owen-scrambled Sobol), [`sampling`] (warps, MIS).
+//! - Optics and transport: [`camera`], [`lambertian`], [`light`], [`scene`],
+//!   [`spectral`] (bins or hero wavelengths), [`integrator`] (path tracing, NEE, MIS, RR).
+//! - Recording: [`film`] (deterministic tiled accumulation), [`sensor`] (camera RGB, XYZ,
+//!   luminance, exposure), [`image`] (one call from scene to film), [`output`] (EXR, PNG).
 
 pub mod bvh;
 pub mod camera;
