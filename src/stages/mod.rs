@@ -8,6 +8,7 @@
 
 pub mod report;
 
+pub mod render;
 pub mod spectral_resolution;
 
 use std::collections::BTreeMap;
@@ -56,7 +57,7 @@ pub type PlanFn = fn(&mut Planner) -> anyhow::Result<()>;
 
 /// Every stage module's planner, in dependency order (a planner may use what earlier ones
 /// added to `Planner::planned`).
-pub const PLANNERS: &[PlanFn] = &[spectral_resolution::plan];
+pub const PLANNERS: &[PlanFn] = &[spectral_resolution::plan, render::plan];
 
 /// Plans every stage one manifest (variant) asks for.
 pub fn plan(manifest: &Manifest, dir: &Path, experiment: &str, builder: &mut PlanBuilder) -> anyhow::Result<BTreeMap<String, NodeId>> {
