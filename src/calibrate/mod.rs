@@ -2,6 +2,7 @@
 //! response curve, and spectral sensitivities.
 
 pub mod basis;
+pub mod calibration;
 pub mod cameras;
 pub mod chart;
 pub mod grid;

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ResponseCurve {
-    /// Linear (raw, EXR): x = (v − black) / (saturation − black), in code units of [0, 1].
+    /// Linear (raw, EXR): x = (v − black) / (saturation − black), clamped to [0, 1].
     Linear {
         /// Code value of zero light.
         black: f64,
@@ -51,8 +51,8 @@ impl ResponseCurve {
     pub fn validate(&self) -> anyhow::Result<()> {
         match self {
             ResponseCurve::Linear { black, saturation } => anyhow::ensure!(
-                black.is_finite() && saturation.is_finite() && *black >= 0.0 && saturation > black && *saturation <= 1.0,
-                "linear response needs 0 ≤ black < saturation ≤ 1 (code values scaled so the largest code is 1), got black {black}, saturation {saturation}"
+                black.is_finite() && saturation.is_finite() && *black >= 0.0 && saturation > black,
+                "linear response needs 0 ≤ black < saturation (code values: 1 is the largest code of an integer file; EXR values as stored), got black {black}, saturation {saturation}"
             ),
             ResponseCurve::Srgb => {}
             ResponseCurve::Gamma { gamma } => anyhow::ensure!(gamma.is_finite() && *gamma > 0.0, "gamma must be positive, got {gamma}"),
@@ -72,19 +72,20 @@ impl ResponseCurve {
         Ok(())
     }
 
-    /// The inverse response: linear signal of code value `v` (clamped to [0, 1] first).
+    /// The inverse response: linear signal of code value `v` (clamped to [0, 1] first, except
+    /// for a linear response, whose saturation may lie above 1 in an EXR file).
     pub fn to_linear(&self, v: f64) -> f64 {
-        let v = v.clamp(0.0, 1.0);
+        let u = v.clamp(0.0, 1.0);
         match self {
             ResponseCurve::Linear { black, saturation } => ((v - black) / (saturation - black)).clamp(0.0, 1.0),
             ResponseCurve::Srgb => {
-                if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }
+                if u <= 0.04045 { u / 12.92 } else { ((u + 0.055) / 1.055).powf(2.4) }
             }
-            ResponseCurve::Gamma { gamma } => v.powf(*gamma),
-            ResponseCurve::SCurve { .. } => bisect(|x| self.from_linear(x), v),
-            ResponseCurve::Polynomial { coefficients } => coefficients.iter().rev().fold(0.0, |acc, c| (acc + c) * v),
+            ResponseCurve::Gamma { gamma } => u.powf(*gamma),
+            ResponseCurve::SCurve { .. } => bisect(|x| self.from_linear(x), u),
+            ResponseCurve::Polynomial { coefficients } => coefficients.iter().rev().fold(0.0, |acc, c| (acc + c) * u),
             ResponseCurve::Table { linear } => {
-                let t = v * (linear.len() - 1) as f64;
+                let t = u * (linear.len() - 1) as f64;
                 let i = (t.floor() as usize).min(linear.len() - 2);
                 linear[i] + (t - i as f64) * (linear[i + 1] - linear[i])
             }

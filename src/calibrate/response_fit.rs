@@ -7,49 +7,71 @@ use nalgebra::{DMatrix, DVector};
 
 use super::response::ResponseCurve;
 
-/// Fits x = Σ_{n=1}^{N} c_n v^n to code values `codes` of patches whose linear signals are
-/// known up to one scale k, x_p = k·`relative`_p. With Σ c_n = 1 (the largest code is the
-/// clipping signal) the problem is linear in (c, k):
+/// Points on a response curve whose linear signals are known up to one scale: code values
+/// `codes` with signals k·`relative` (one group per channel when the channels share a curve).
+#[derive(Clone, Debug)]
+pub struct GreyGroup {
+    /// Code values in [0, 1].
+    pub codes: Vec<f64>,
+    /// Relative linear signals (any positive scale).
+    pub relative: Vec<f64>,
+}
+
+/// Fits x = Σ_{n=1}^{N} c_n v^n to one or more [`GreyGroup`]s, each with its own unknown
+/// scale k_g. With Σ c_n = 1 (the largest code is the clipping signal) the problem is linear
+/// in (c, k):
 ///
-///     min Σ_p ((Σ_n c_n v_p^n − k r_p) / (k₀ r_p))²,   Σ c_n = 1,   dx/dv ≥ 0 on [0, 1],
+///     min Σ_g Σ_p ((Σ_n c_n v_gp^n − k_g r_gp) / (k₀_g r_gp))²,   Σ c_n = 1,   dx/dv ≥ 0,
 ///
 /// a relative error (k₀ is a first guess of k, so dark greys count as much as light ones),
 /// solved as a quadratic program; monotonicity is imposed at 51 code values. With six greys,
 /// degree 5 is needed for S-shaped curves (a cubic leaves 5% RMS on a filmic curve of
-/// contrast 0.4, degree 5 0.4%); the monotonicity bound keeps it from oscillating.
-pub fn fit_polynomial(codes: &[f64], relative: &[f64], order: usize) -> anyhow::Result<ResponseCurve> {
-    anyhow::ensure!(codes.len() == relative.len(), "{} code values but {} relative radiances", codes.len(), relative.len());
+/// contrast 0.4, degree 5 0.4%); the monotonicity bound keeps it from oscillating. Several
+/// groups (channels sharing one curve) cover more of the code range: a raw-balanced blue
+/// channel under tungsten light reaches only a fraction of it.
+pub fn fit_polynomial(groups: &[GreyGroup], order: usize) -> anyhow::Result<ResponseCurve> {
     anyhow::ensure!((1..=5).contains(&order), "polynomial response order must be 1 … 5, got {order}");
-    // Unknowns c_1 … c_N, k: N + 1, less one equality; one more patch than that.
+    let points: usize = groups.iter().map(|g| g.codes.len()).sum();
+    // Unknowns c_1 … c_N and one k per group, less one equality; one more point than that.
+    let needed = order + groups.len();
     anyhow::ensure!(
-        codes.len() > order,
-        "a degree-{order} response fit needs at least {} unclipped grey patches with signal, got {}: \
-         lower `order`, fix the exposure so fewer greys clip, or give a bracket",
-        order + 1,
-        codes.len()
+        points >= needed && groups.iter().all(|g| g.codes.len() >= 2),
+        "a degree-{order} response fit needs at least {needed} unclipped grey patches with signal (two per channel), got {points}: \
+         lower `order`, fix the exposure so fewer greys clip, or give a bracket"
     );
-    for (&v, &r) in codes.iter().zip(relative) {
-        anyhow::ensure!(v.is_finite() && r.is_finite() && r > 0.0 && (0.0..=1.0).contains(&v), "grey patch code value {v} / radiance {r} out of range");
+    let n = order + groups.len();
+    let mut a = DMatrix::zeros(points, n);
+    let mut row = 0;
+    for (g, group) in groups.iter().enumerate() {
+        anyhow::ensure!(group.codes.len() == group.relative.len(), "{} code values but {} relative radiances", group.codes.len(), group.relative.len());
+        for (&v, &r) in group.codes.iter().zip(&group.relative) {
+            anyhow::ensure!(v.is_finite() && r.is_finite() && r > 0.0 && (0.0..=1.0).contains(&v), "grey patch code value {v} / radiance {r} out of range");
+        }
+        // First guess of k from a straight line through the brightest grey.
+        let top = (0..group.codes.len()).max_by(|&x, &y| group.codes[x].total_cmp(&group.codes[y])).expect("non-empty");
+        let k0 = group.codes[top].max(1e-6) / group.relative[top];
+        for (&v, &r) in group.codes.iter().zip(&group.relative) {
+            let w = 1.0 / (k0 * r);
+            for j in 0..order {
+                a[(row, j)] = w * v.powi(j as i32 + 1);
+            }
+            a[(row, order + g)] = -w * r;
+            row += 1;
+        }
     }
-    // First guess of k from a straight line through the brightest grey.
-    let top = (0..codes.len()).max_by(|&a, &b| codes[a].total_cmp(&codes[b])).expect("non-empty");
-    let k0 = codes[top].max(1e-6) / relative[top];
-    let n = order + 1;
-    let a = DMatrix::from_fn(codes.len(), n, |p, j| {
-        let w = 1.0 / (k0 * relative[p]);
-        if j < order { w * codes[p].powi(j as i32 + 1) } else { -w * relative[p] }
-    });
     let p = 2.0 * a.transpose() * &a;
     let q = DVector::zeros(n);
-    // Monotone: Σ n c_n v^(n−1) ≥ 0 at 51 code values; k ≥ 0.
-    let mut c = DMatrix::zeros(52, n);
+    // Monotone: Σ n c_n v^(n−1) ≥ 0 at 51 code values; every k ≥ 0.
+    let mut c = DMatrix::zeros(51 + groups.len(), n);
     for i in 0..51 {
         let v = i as f64 / 50.0;
         for j in 0..order {
             c[(i, j)] = (j + 1) as f64 * v.powi(j as i32);
         }
     }
-    c[(51, order)] = 1.0;
+    for g in 0..groups.len() {
+        c[(51 + g, order + g)] = 1.0;
+    }
     let mut e = DMatrix::zeros(1, n);
     e.view_mut((0, 0), (1, order)).fill(1.0);
     let x = super::qp::solve(&p, &q, &c, Some((&e, &DVector::from_element(1, 1.0))))?;
@@ -153,7 +175,7 @@ mod tests {
         for truth in truths() {
             // White at 90% of clipping, 8-bit quantised.
             let codes: Vec<f64> = GREYS.iter().map(|g| code8(&truth, 0.9 * g / GREYS[0])).collect();
-            let fit = fit_polynomial(&codes, &GREYS, 5).unwrap();
+            let fit = fit_polynomial(&[GreyGroup { codes, relative: GREYS.to_vec() }], 5).unwrap();
             let rms = fit.rms_difference(&truth);
             assert!(rms < 0.015, "{truth:?}: RMS {rms:.4}");
         }
@@ -178,7 +200,7 @@ mod tests {
 
     #[test]
     fn too_few_greys_and_short_brackets_are_errors() {
-        let err = fit_polynomial(&[0.5, 0.2], &[0.5, 0.2], 3).unwrap_err().to_string();
+        let err = fit_polynomial(&[GreyGroup { codes: vec![0.5, 0.2], relative: vec![0.5, 0.2] }], 3).unwrap_err().to_string();
         assert!(err.contains("at least 4 unclipped grey patches"), "{err}");
         let one = BracketShot { exposure: 1.0, codes: vec![Some(0.5)] };
         assert!(debevec_malik(&[one], 256, 10.0).is_err());

@@ -1,0 +1,339 @@
+//! The whole calibration from chart photographs: read each photo, locate and sample the
+//! patches, find the response curve (given, from the greys, or from a bracket), linearise,
+//! flag unusable patches, check the orientation, and fit the sensitivities.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use super::basis::{Basis, BasisKind};
+use super::chart::{self, ChartLocation, NEUTRALS, Orientation, PatchSample};
+use super::grid::Grid;
+use super::photo::Photo;
+use super::response::ResponseCurve;
+use super::response_fit;
+use super::sensitivity_fit::{self, Observation, SensitivityFit, Smoothness};
+use crate::spectrum::integrate::integrate_product;
+use crate::spectrum::{Sensitivities, Spectrum};
+
+/// Linear patch values below this fraction of clipping are "near black" and not fitted.
+pub const NEAR_BLACK: f64 = 0.002;
+
+/// How the response curve is found.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ResponseMode {
+    /// Known (raw/EXR `linear`, `srgb`, `gamma`).
+    Given(ResponseCurve),
+    /// Fitted to the six neutral patches of the first photograph (Mitsunaga–Nayar).
+    Greys {
+        /// Polynomial degree (5 for S-shaped curves, see [`response_fit::fit_polynomial`]).
+        order: usize,
+        /// One curve per channel instead of one shared by all three (JPEG pipelines share
+        /// one tone curve; a shared fit sees more of the code range).
+        per_channel: bool,
+    },
+    /// Debevec–Malik from all photographs, which must show the same chart under the same
+    /// lamp at different exposures.
+    Bracket {
+        /// The smoothness weight λ.
+        smoothness: f64,
+    },
+}
+
+/// One photograph and what the user knows about it.
+#[derive(Clone, Debug)]
+pub struct PhotoInput {
+    /// The image file.
+    pub path: PathBuf,
+    /// The lamp's spectral power distribution (relative units shared by all photos).
+    pub lamp: Spectrum,
+    /// Relative exposure (time × gain) of this photograph.
+    pub exposure: f64,
+    /// The patch grid's corners in pixels (order as in [`chart`]).
+    pub corners: [[f64; 2]; 4],
+}
+
+/// Everything the calibration needs beside the photographs.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// The wavelengths on which the sensitivities are solved.
+    pub grid: Grid,
+    /// The basis.
+    pub basis: BasisKind,
+    /// The smoothness regularisation.
+    pub smoothness: Smoothness,
+    /// How to find the response curve.
+    pub response: ResponseMode,
+    /// The chart's 24 reflectances, in chart order.
+    pub reflectances: Vec<Spectrum>,
+    /// Training cameras for the `prior` basis (must not include the camera calibrated).
+    pub training: Vec<Sensitivities>,
+}
+
+/// Why a patch value is not used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Flag {
+    /// Used in the fit.
+    Ok,
+    /// Too many pixels at the clipping level.
+    Clipped,
+    /// Below [`NEAR_BLACK`] of clipping.
+    NearBlack,
+}
+
+/// One photograph's measured patches.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PhotoPatches {
+    /// The file, as given.
+    pub file: String,
+    /// Linear statistics of each patch (1 = clipping).
+    pub linear: Vec<PatchSample>,
+    /// Code-value means of each patch (the response fit's input).
+    pub codes: Vec<[f64; 3]>,
+    /// Per patch and channel, whether it is used.
+    pub flags: Vec<[Flag; 3]>,
+    /// The relative exposure given.
+    pub exposure: f64,
+}
+
+/// The result.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Calibration {
+    /// Inverse response per channel.
+    pub response: [ResponseCurve; 3],
+    /// Measured patches of every photograph.
+    pub photos: Vec<PhotoPatches>,
+    /// The sensitivity fit with its diagnostics.
+    pub fit: SensitivityFit,
+    /// The recovered camera (zero outside the grid), in the same units as the fit: signal
+    /// (1 = clipping) per unit of relative exposure × lamp power × nm.
+    pub sensitivities: Sensitivities,
+    /// The grid's wavelengths.
+    pub wavelengths: Vec<f64>,
+}
+
+/// Runs the calibration.
+pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<Calibration> {
+    anyhow::ensure!(!photos.is_empty(), "calibration needs at least one photograph");
+    anyhow::ensure!(settings.reflectances.len() == chart::PATCHES, "the chart needs {} reflectances, got {}", chart::PATCHES, settings.reflectances.len());
+    for (k, p) in photos.iter().enumerate() {
+        settings.grid.check_covered(&p.lamp, &format!("the lamp of photograph {} ({})", k + 1, p.path.display()))?;
+    }
+    // Code values of every patch's pixels, then the response, then linear statistics.
+    let mut located = Vec::new();
+    for p in photos {
+        let photo = Photo::read(&p.path)?;
+        let location = ChartLocation::new(p.corners, photo.width, photo.height).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
+        let codes = location.pixels(&photo, |v, _| v as f64).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
+        located.push((photo, codes));
+    }
+    // Clipping in code units: half a code below the largest code of an integer file; for
+    // float EXR the saturation of a linear response, if one is given.
+    let code_clip = |photo: &Photo| match (photo.max_code(), &settings.response) {
+        (Some(m), _) => m as f64 - 0.5 / ((1u64 << photo.bits) - 1) as f64,
+        (None, ResponseMode::Given(ResponseCurve::Linear { saturation, .. })) => *saturation,
+        (None, _) => f64::INFINITY,
+    };
+    let code_means: Vec<Vec<PatchSample>> = located.iter().map(|(photo, px)| px.iter().map(|v| chart::summarise(v, code_clip(photo))).collect()).collect();
+    let response = find_response(photos, settings, &code_means)?;
+    let mut out = Vec::new();
+    let mut observations = Vec::new();
+    for ((p, (_, codes)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
+        let linear: Vec<PatchSample> = codes
+            .iter()
+            .zip(code_stats)
+            .map(|(px, cs)| {
+                let lin: Vec<[f64; 3]> = px.iter().map(|v| std::array::from_fn(|c| response[c].to_linear(v[c]))).collect();
+                PatchSample { clipped: cs.clipped, ..chart::summarise(&lin, f64::INFINITY) }
+            })
+            .collect();
+        check_orientation(&linear).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
+        let flags: Vec<[Flag; 3]> = linear
+            .iter()
+            .map(|s| std::array::from_fn(|c| if s.clipped[c] { Flag::Clipped } else if s.mean[c] < NEAR_BLACK { Flag::NearBlack } else { Flag::Ok }))
+            .collect();
+        observations.push(Observation {
+            lamp: settings.grid.sample(&p.lamp),
+            exposure: p.exposure,
+            rgb: linear.iter().map(|s| s.mean).collect(),
+            valid: flags.iter().map(|f| f.map(|f| f == Flag::Ok)).collect(),
+        });
+        out.push(PhotoPatches {
+            file: p.path.display().to_string(),
+            codes: code_stats.iter().map(|s| s.mean).collect(),
+            linear,
+            flags,
+            exposure: p.exposure,
+        });
+    }
+    let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| settings.grid.sample(r)).collect();
+    let basis = Basis::new(&settings.basis, &settings.grid, &settings.training)?;
+    let fit = sensitivity_fit::fit(&settings.grid, &reflectances, &observations, &basis, &settings.smoothness)?;
+    let curve = |c: usize| settings.grid.to_spectrum(fit.channels[c].curve.clone());
+    let sensitivities = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
+    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec() })
+}
+
+/// The neutral row must be where the corners say; anything else is reported, not fitted.
+fn check_orientation(linear: &[PatchSample]) -> anyhow::Result<()> {
+    let brightness: Vec<f64> = linear.iter().map(|s| s.mean.iter().sum()).collect();
+    let hint = match chart::orientation(&brightness)? {
+        Orientation::AsGiven => return Ok(()),
+        Orientation::Rotated180 => "rotated by 180°: list the corners starting from the one by dark skin (swap the first two with the last two)",
+        Orientation::MirroredHorizontally => "mirrored left to right: swap the first two corners and the last two",
+        Orientation::MirroredVertically => "mirrored top to bottom: the corners by white and black come first",
+    };
+    anyhow::bail!("the chart's neutral row is not the last row: the chart is {hint}")
+}
+
+/// Relative radiance of each neutral patch under `lamp`: ∫ R E dλ over the grid (greys are
+/// nearly flat, so every channel sees nearly the same ratios).
+fn grey_radiances(settings: &Settings, lamp: &Spectrum) -> Vec<f64> {
+    let (lo, hi) = settings.grid.range();
+    NEUTRALS.iter().map(|&p| integrate_product(&[&settings.reflectances[p], lamp], lo, hi)).collect()
+}
+
+fn find_response(photos: &[PhotoInput], settings: &Settings, codes: &[Vec<PatchSample>]) -> anyhow::Result<[ResponseCurve; 3]> {
+    match &settings.response {
+        ResponseMode::Given(curve) => {
+            curve.validate()?;
+            Ok([curve.clone(), curve.clone(), curve.clone()])
+        }
+        ResponseMode::Greys { order, per_channel } => {
+            let radiance = grey_radiances(settings, &photos[0].lamp);
+            // Unclipped greys with signal above the first code levels.
+            let group = |c: usize| {
+                let (codes, relative) = NEUTRALS
+                    .iter()
+                    .zip(&radiance)
+                    .filter(|&(&p, _)| !codes[0][p].clipped[c] && codes[0][p].mean[c] > 2.0 / 255.0)
+                    .map(|(&p, &r)| (codes[0][p].mean[c], r))
+                    .unzip();
+                response_fit::GreyGroup { codes, relative }
+            };
+            let fit = |groups: &[response_fit::GreyGroup], what: &str| {
+                response_fit::fit_polynomial(groups, *order).map_err(|e| anyhow::anyhow!("{}: {what}: {e}", photos[0].path.display()))
+            };
+            if *per_channel {
+                Ok([fit(&[group(0)], "red channel")?, fit(&[group(1)], "green channel")?, fit(&[group(2)], "blue channel")?])
+            } else {
+                let shared = fit(&[group(0), group(1), group(2)], "shared response")?;
+                Ok([shared.clone(), shared.clone(), shared])
+            }
+        }
+        ResponseMode::Bracket { smoothness } => {
+            let channel = |c: usize| {
+                let shots: Vec<response_fit::BracketShot> = photos
+                    .iter()
+                    .zip(codes)
+                    .map(|(p, cs)| response_fit::BracketShot { exposure: p.exposure, codes: cs.iter().map(|s| (!s.clipped[c]).then_some(s.mean[c])).collect() })
+                    .collect();
+                response_fit::debevec_malik(&shots, 256, *smoothness)
+            };
+            Ok([channel(0)?, channel(1)?, channel(2)?])
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibrate::photo::Format;
+    use crate::calibrate::synth::{self, Layout, Sensor};
+    use crate::calibrate::testdata;
+    use crate::spectrum::{ChartSet, cie};
+
+    const CORNERS: [[f64; 2]; 4] = [[20.0, 25.0], [300.0, 15.0], [310.0, 205.0], [12.0, 195.0]];
+
+    fn chart() -> Vec<Spectrum> {
+        ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect()
+    }
+
+    /// Writes a synthetic photo of the D5100 under `lamp` and returns its input description.
+    fn shoot(dir: &std::path::Path, name: &str, lamp: &str, level: f64, response: ResponseCurve, format: Format) -> PhotoInput {
+        let cam = testdata::camera("rawtoaces_nikon_d5100.csv");
+        let lamp = cie::illuminant(lamp).unwrap();
+        let t = synth::exposure_for(&cam, &lamp, &chart(), level).unwrap();
+        let layout = Layout { width: 320, height: 220, corners: CORNERS };
+        let sensor = Sensor { shot_noise: 0.01, read_noise: 0.002, response, seed: 3 };
+        let photo = synth::photograph(&cam, &lamp, &chart(), t, &layout, &sensor).unwrap();
+        let path = dir.join(format!("{name}.{}", format.extension()));
+        photo.write(&path, format).unwrap();
+        PhotoInput { path, lamp, exposure: t, corners: CORNERS }
+    }
+
+    fn settings(response: ResponseMode) -> Settings {
+        Settings {
+            grid: Grid::new(400.0, 720.0, 10.0).unwrap(),
+            basis: BasisKind::Gaussian { n: 8 },
+            smoothness: Smoothness::None,
+            response,
+            reflectances: chart(),
+            training: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_synthetic_photograph_calibrates_end_to_end() {
+        let dir = tempfile::tempdir().unwrap();
+        let photos = [
+            shoot(dir.path(), "a", "A", 0.85, ResponseCurve::Srgb, Format::Png16),
+            shoot(dir.path(), "d65", "D65", 0.85, ResponseCurve::Srgb, Format::Png16),
+        ];
+        let cal = calibrate(&photos, &settings(ResponseMode::Greys { order: 5, per_channel: false })).unwrap();
+        // The response from the greys is close to sRGB.
+        for c in 0..3 {
+            let rms = cal.response[c].rms_difference(&ResponseCurve::Srgb);
+            assert!(rms < 0.015, "channel {c}: response RMS {rms}");
+        }
+        // The fit reproduces the measured patches it used.
+        for ch in &cal.fit.channels {
+            let rms = (ch.residuals.iter().map(|r| r * r).sum::<f64>() / ch.residuals.len() as f64).sqrt();
+            assert!(rms < 0.02, "residual RMS {rms}");
+        }
+        // The recovered camera predicts the chart under D65 to a few percent.
+        let truth = testdata::camera("rawtoaces_nikon_d5100.csv");
+        let d65 = cie::illuminant("D65").unwrap();
+        let want = synth::signals(&truth, &d65, &chart(), 1.0);
+        let got = synth::signals(&cal.sensitivities, &d65, &chart(), 1.0);
+        let k = want.iter().flatten().zip(got.iter().flatten()).map(|(w, g)| w * g).sum::<f64>() / got.iter().flatten().map(|g| g * g).sum::<f64>();
+        let err: f64 = want.iter().zip(&got).map(|(w, g)| {
+            let d: f64 = (0..3).map(|c| (w[c] - k * g[c]).powi(2)).sum::<f64>().sqrt();
+            d / w.iter().map(|v| v * v).sum::<f64>().sqrt()
+        }).sum::<f64>() / 24.0;
+        assert!(err < 0.03, "mean relative RGB error under D65 {err}");
+    }
+
+    #[test]
+    fn clipped_patches_are_flagged_and_left_out() {
+        let dir = tempfile::tempdir().unwrap();
+        // Over-exposed: the brightest patch at 1.6× clipping.
+        let photo = shoot(dir.path(), "hot", "A", 1.6, ResponseCurve::Gamma { gamma: 2.2 }, Format::Png8);
+        let cal = calibrate(&[photo], &settings(ResponseMode::Given(ResponseCurve::Gamma { gamma: 2.2 }))).unwrap();
+        let flags = &cal.photos[0].flags;
+        assert_eq!(flags[18][0], Flag::Clipped, "white is clipped in red");
+        assert!(flags.iter().flatten().filter(|f| **f == Flag::Clipped).count() >= 3);
+        let used_red = cal.fit.channels[0].rows.len();
+        assert_eq!(used_red, flags.iter().filter(|f| f[0] == Flag::Ok).count());
+    }
+
+    #[test]
+    fn an_upside_down_chart_is_reported() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut photo = shoot(dir.path(), "flip", "A", 0.85, ResponseCurve::Srgb, Format::Png8);
+        photo.corners = [CORNERS[2], CORNERS[3], CORNERS[0], CORNERS[1]];
+        let err = calibrate(&[photo], &settings(ResponseMode::Given(ResponseCurve::Srgb))).unwrap_err().to_string();
+        assert!(err.contains("rotated by 180°"), "{err}");
+    }
+
+    #[test]
+    fn a_lamp_that_does_not_cover_the_grid_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut photo = shoot(dir.path(), "narrow", "A", 0.85, ResponseCurve::Srgb, Format::Png8);
+        photo.lamp = Spectrum::new(vec![450.0, 650.0], vec![1.0, 1.0], crate::spectrum::Outside::Zero).unwrap();
+        let err = calibrate(&[photo], &settings(ResponseMode::Given(ResponseCurve::Srgb))).unwrap_err().to_string();
+        assert!(err.contains("tabulated over 450–650 nm") && err.contains("400–720"), "{err}");
+    }
+}
