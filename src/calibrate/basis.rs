@@ -46,6 +46,11 @@ pub struct Basis {
     pub kind: BasisKind,
     /// F for red, green, blue.
     pub matrices: [DMatrix<f64>; 3],
+    /// The regulariser L (‖L b‖² is penalised) per channel when the basis brings its own:
+    /// for the prior, b_j / σ_j with σ_j the training cameras' spread along component j
+    /// (a Gaussian prior on the component weights; the mean's weight is free). `None`:
+    /// the fit uses smoothness, ‖D₂ F b‖².
+    pub penalty: Option<[DMatrix<f64>; 3]>,
 }
 
 impl Basis {
@@ -55,6 +60,10 @@ impl Basis {
         let l = grid.wavelengths();
         let (l0, l1) = grid.range();
         let one = |f: DMatrix<f64>| [f.clone(), f.clone(), f];
+        if let BasisKind::Prior { components } = *kind {
+            let (matrices, penalty) = prior(grid, training, components)?;
+            return Ok(Basis { kind: kind.clone(), matrices, penalty: Some(penalty) });
+        }
         let matrices = match *kind {
             BasisKind::Boxes { n } => {
                 anyhow::ensure!(n >= 1 && n < grid.len(), "`boxes: {{n: {n}}}` needs 1 ≤ n < {} (the grid's sample count)", grid.len());
@@ -96,9 +105,9 @@ impl Basis {
                     (1.0 - t).max(0.0)
                 }))
             }
-            BasisKind::Prior { components } => prior(grid, training, components)?,
+            BasisKind::Prior { .. } => unreachable!("returned above"),
         };
-        Ok(Basis { kind: kind.clone(), matrices })
+        Ok(Basis { kind: kind.clone(), matrices, penalty: None })
     }
 
     /// Number of coefficients per channel.
@@ -113,15 +122,16 @@ impl Basis {
 }
 
 /// Mean and principal components of the training cameras, per channel, as columns
-/// `[mean, pc_1, …, pc_k]`. The mean column carries the overall scale, so the expansion
-/// stays linear in its coefficients.
-fn prior(grid: &Grid, training: &[Sensitivities], components: usize) -> anyhow::Result<[DMatrix<f64>; 3]> {
+/// `[mean, pc_1, …, pc_k]`, and the penalty diag(0, 1/σ_1, …, 1/σ_k). The mean column
+/// carries the overall scale, so the expansion stays linear in its coefficients.
+type Prior = ([DMatrix<f64>; 3], [DMatrix<f64>; 3]);
+fn prior(grid: &Grid, training: &[Sensitivities], components: usize) -> anyhow::Result<Prior> {
     anyhow::ensure!(
         training.len() > components,
         "`prior: {{components: {components}}}` needs more than {components} training cameras, got {}",
         training.len()
     );
-    let channel = |c: usize| -> anyhow::Result<DMatrix<f64>> {
+    let channel = |c: usize| -> anyhow::Result<(DMatrix<f64>, DMatrix<f64>)> {
         // Columns: one unit-norm curve per camera.
         let mut curves = DMatrix::zeros(grid.len(), training.len());
         for (k, cam) in training.iter().enumerate() {
@@ -138,13 +148,19 @@ fn prior(grid: &Grid, training: &[Sensitivities], components: usize) -> anyhow::
         let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
         order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
         let mut f = DMatrix::zeros(grid.len(), components + 1);
+        let mut penalty = DMatrix::zeros(components + 1, components + 1);
         f.set_column(0, &mean);
+        let dof = (training.len() - 1).max(1) as f64;
         for (j, &k) in order.iter().take(components).enumerate() {
             f.set_column(j + 1, &u.column(k));
+            // σ_j = s_j / √(n − 1); a zero spread (fewer distinct cameras) pins the weight.
+            let sigma = svd.singular_values[k] / dof.sqrt();
+            penalty[(j + 1, j + 1)] = 1.0 / sigma.max(1e-12);
         }
-        Ok(f)
+        Ok((f, penalty))
     };
-    Ok([channel(0)?, channel(1)?, channel(2)?])
+    let (r, g, b) = (channel(0)?, channel(1)?, channel(2)?);
+    Ok(([r.0, g.0, b.0], [r.1, g.1, b.1]))
 }
 
 #[cfg(test)]

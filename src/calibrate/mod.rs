@@ -1,6 +1,7 @@
 //! Camera calibration from chart photographs: reading images, locating patches, the
 //! response curve, and spectral sensitivities.
 
+pub mod accuracy;
 pub mod basis;
 pub mod calibration;
 pub mod cameras;

@@ -8,10 +8,11 @@
 //! least-squares problem (Finlayson, Hordley & Hubel 1998, "Recovering device sensitivities
 //! with quadratic programming")
 //!
-//!     min_b ‖G F b − ρ‖² + μ ‖D₂ F b‖²   subject to  F b ≥ 0,
+//!     min_b ‖G F b − ρ‖² + μ ‖L b‖²   subject to  F b ≥ 0,
 //!
-//! where D₂ is the second difference on the grid, by quadratic programming (Clarabel). The
-//! weight μ = τ · tr(AᵀA)/tr(LᵀL) (A = GF, L = D₂F) is either given as τ or chosen by
+//! where L = D₂ F (D₂ the second difference on the grid; smoothness) or the basis's own
+//! penalty (the prior's Gaussian weight prior), by quadratic programming (Clarabel). The
+//! weight μ = τ · tr(AᵀA)/tr(LᵀL) (A = GF) is either given as τ or chosen by
 //! leave-one-patch-out cross-validation over a fixed logarithmic grid of τ.
 
 use nalgebra::{DMatrix, DVector};
@@ -102,7 +103,13 @@ pub fn fit(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation],
         anyhow::ensure!(obs.lamp.len() == grid.len(), "photograph {o}: lamp not sampled on the calibration grid");
         anyhow::ensure!(obs.exposure > 0.0 && obs.exposure.is_finite(), "photograph {o}: exposure must be positive, got {}", obs.exposure);
     }
-    let channel = |c: usize| fit_channel(grid, reflectances, observations, &basis.matrices[c], c, smoothness);
+    let channel = |c: usize| {
+        let penalty = match &basis.penalty {
+            Some(l) => l[c].clone(),
+            None => second_difference(grid.len()) * &basis.matrices[c],
+        };
+        fit_channel(grid, reflectances, observations, &basis.matrices[c], &penalty, c, smoothness)
+    };
     Ok(SensitivityFit { channels: [channel(0)?, channel(1)?, channel(2)?] })
 }
 
@@ -133,7 +140,7 @@ fn second_difference(n: usize) -> DMatrix<f64> {
 
 const CHANNEL: [&str; 3] = ["red", "green", "blue"];
 
-fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], f: &DMatrix<f64>, c: usize, smoothness: &Smoothness) -> anyhow::Result<ChannelFit> {
+fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], f: &DMatrix<f64>, l: &DMatrix<f64>, c: usize, smoothness: &Smoothness) -> anyhow::Result<ChannelFit> {
     let (rows, g, rho) = design(grid, reflectances, observations, c);
     let k = f.ncols();
     let regularised = !matches!(smoothness, Smoothness::None | Smoothness::Fixed { tau: 0.0 });
@@ -153,9 +160,8 @@ fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observati
     anyhow::ensure!(scale > 0.0, "every valid patch value in the {} channel is zero: the photograph is black", CHANNEL[c]);
     let a = (&g * f) / scale;
     let y = &rho / scale;
-    let l = second_difference(grid.len()) * f;
     let ata = a.transpose() * &a;
-    let ltl = l.transpose() * &l;
+    let ltl = l.transpose() * l;
     let mu_per_tau = if ltl.trace() > 0.0 { ata.trace() / ltl.trace() } else { 0.0 };
 
     let solve = |mu: f64, keep: &dyn Fn(usize) -> bool| -> anyhow::Result<DVector<f64>> {

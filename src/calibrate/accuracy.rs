@@ -1,0 +1,167 @@
+//! How well a calibration recovers a known camera (physics notes §5.3 protocol): patch
+//! values of the chart through the true camera, exact spectral integration, Gaussian noise
+//! with σ a fraction of the largest value, the fit on the calibration grid, then
+//!
+//! * the curves' relative RMSE per channel, ‖k ŝ − s‖/‖s‖ on the grid with the per-channel
+//!   scale k that minimises it (exposure is unknown in a real capture);
+//! * the prediction error of the recovered camera on the chart under D65: the mean over
+//!   patches of ‖k ρ̂ − ρ‖/‖ρ‖ with one overall least-squares k, and the mean RGB angle.
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+use super::basis::{Basis, BasisKind};
+use super::grid::Grid;
+use super::sensitivity_fit::{self, Observation, Smoothness};
+use super::synth;
+use crate::spectrum::{Sensitivities, Spectrum};
+
+/// One trial's inputs.
+#[derive(Clone, Debug)]
+pub struct Trial<'a> {
+    /// The camera to recover.
+    pub truth: &'a Sensitivities,
+    /// The lamps of the photographs (one photo each).
+    pub lamps: &'a [Spectrum],
+    /// The chart.
+    pub reflectances: &'a [Spectrum],
+    /// Noise σ as a fraction of the largest patch value of each photograph.
+    pub noise: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+/// A trial's errors.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Errors {
+    /// Curve relative RMSE per channel (after a per-channel scale).
+    pub curve_rel_rmse: [f64; 3],
+    /// Mean relative RGB error on the chart under the evaluation lamp.
+    pub prediction_rel: f64,
+    /// Mean RGB angle (degrees) on the chart under the evaluation lamp.
+    pub prediction_angle_deg: f64,
+}
+
+/// Simulates the photographs, fits, and measures the errors against `truth` under `eval`.
+pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, eval: &Spectrum) -> anyhow::Result<Errors> {
+    use rand::Rng as _;
+    let mut rng = Pcg64::seed_from_u64(trial.seed);
+    let chart: Vec<Vec<f64>> = trial.reflectances.iter().map(|r| grid.sample(r)).collect();
+    let observations: Vec<Observation> = trial
+        .lamps
+        .iter()
+        .map(|lamp| {
+            let clean = synth::signals(trial.truth, lamp, trial.reflectances, 1.0);
+            let top = clean.iter().flatten().copied().fold(0.0, f64::max);
+            let rgb = clean
+                .iter()
+                .map(|v| {
+                    v.map(|x| {
+                        // Box–Muller from two uniforms.
+                        let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random());
+                        x + trial.noise * top * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+                    })
+                })
+                .collect();
+            Observation { lamp: grid.sample(lamp), exposure: 1.0, valid: vec![[true; 3]; clean.len()], rgb }
+        })
+        .collect();
+    let fit = sensitivity_fit::fit(grid, &chart, &observations, basis, smoothness)?;
+    let curve_rel_rmse = std::array::from_fn(|c| scaled_rel_error(&fit.channels[c].curve, &grid.sample(&trial.truth.channels[c])));
+    let curve = |c: usize| grid.to_spectrum(fit.channels[c].curve.clone());
+    let recovered = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
+    let want = synth::signals(trial.truth, eval, trial.reflectances, 1.0);
+    let got = synth::signals(&recovered, eval, trial.reflectances, 1.0);
+    let (prediction_rel, prediction_angle_deg) = prediction_errors(&want, &got);
+    Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg })
+}
+
+/// min_k ‖k f − t‖ / ‖t‖.
+pub fn scaled_rel_error(fitted: &[f64], truth: &[f64]) -> f64 {
+    let ff: f64 = fitted.iter().map(|f| f * f).sum();
+    let ft: f64 = fitted.iter().zip(truth).map(|(f, t)| f * t).sum();
+    let k = if ff > 0.0 { ft / ff } else { 0.0 };
+    let num: f64 = fitted.iter().zip(truth).map(|(f, t)| (k * f - t).powi(2)).sum();
+    (num / truth.iter().map(|t| t * t).sum::<f64>()).sqrt()
+}
+
+/// Mean relative error (after one overall least-squares scale) and mean angle (degrees)
+/// between predicted and true RGB triples.
+pub fn prediction_errors(want: &[[f64; 3]], got: &[[f64; 3]]) -> (f64, f64) {
+    let norm = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let dot = |a: &[f64; 3], b: &[f64; 3]| (0..3).map(|c| a[c] * b[c]).sum::<f64>();
+    let gg: f64 = got.iter().map(|g| dot(g, g)).sum();
+    let k = if gg > 0.0 { want.iter().zip(got).map(|(w, g)| dot(w, g)).sum::<f64>() / gg } else { 0.0 };
+    let n = want.len() as f64;
+    let rel = want.iter().zip(got).map(|(w, g)| norm(&std::array::from_fn(|c| k * g[c] - w[c])) / norm(w)).sum::<f64>() / n;
+    let angle = want
+        .iter()
+        .zip(got)
+        .map(|(w, g)| {
+            let cos = dot(w, g) / (norm(w) * norm(g)).max(f64::MIN_POSITIVE);
+            cos.clamp(-1.0, 1.0).acos().to_degrees()
+        })
+        .sum::<f64>()
+        / n;
+    (rel, angle)
+}
+
+/// The default smoothness of each basis in the study: plain NNLS for the parametric bases
+/// (the notes' baseline), cross-validated Tikhonov for the fine one.
+pub fn default_smoothness(kind: &BasisKind) -> Smoothness {
+    match kind {
+        BasisKind::Fine { .. } => Smoothness::CrossValidated,
+        _ => Smoothness::None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibrate::cameras;
+    use crate::spectrum::{ChartSet, cie};
+    use std::path::Path;
+
+    #[test]
+    fn metrics_are_zero_for_a_perfect_fit_and_scale_free() {
+        let t = [0.1, 0.5, 0.9];
+        assert!(scaled_rel_error(&[0.2, 1.0, 1.8], &t) < 1e-12);
+        assert!((scaled_rel_error(&[1.0, 0.0, 0.0], &[0.0, 1.0, 0.0]) - 1.0).abs() < 1e-12);
+        let w = [[1.0, 2.0, 3.0], [0.5, 0.1, 0.2]];
+        let (rel, ang) = prediction_errors(&w, &w.map(|v| v.map(|x| 3.0 * x)));
+        assert!(rel < 1e-12 && ang < 1e-6);
+    }
+
+    /// Leave-one-camera-out on a fixed subset (every eighth camera): the prior basis (mean
+    /// and two components), one photo under A plus one under D65, 0.5% noise. On average
+    /// over the subset it meets the targets (curve relRMSE ≤ 10% per channel,
+    /// prediction ≤ 1.5% under D65); not every camera does (see the experiment's table).
+    /// The nine-box baseline is measured beside it and must be worse in curve error.
+    #[test]
+    fn leave_one_out_prior_meets_the_targets_on_average_over_a_subset() {
+        let files = cameras::camera_files(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras"))).unwrap();
+        let all: Vec<Sensitivities> = files.iter().map(|f| cameras::read_camera(f).unwrap()).collect();
+        let grid = Grid::new(400.0, 720.0, 10.0).unwrap();
+        let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();
+        let lamps = [cie::illuminant("A").unwrap(), cie::illuminant("D65").unwrap()];
+        let subset: Vec<usize> = (0..all.len()).step_by(8).collect();
+        let (mut prior_mean, mut boxes_mean, mut pred_mean) = ([0.0; 3], [0.0; 3], 0.0);
+        for &k in &subset {
+            let training: Vec<Sensitivities> = all.iter().enumerate().filter(|&(i, _)| i != k).map(|(_, c)| c.clone()).collect();
+            let trial = Trial { truth: &all[k], lamps: &lamps, reflectances: &chart, noise: 0.005, seed: k as u64 };
+            let prior = Basis::new(&BasisKind::Prior { components: 2 }, &grid, &training).unwrap();
+            let e = run(&trial, &grid, &prior, &Smoothness::None, &lamps[1]).unwrap();
+            let boxes = Basis::new(&BasisKind::Boxes { n: 9 }, &grid, &[]).unwrap();
+            let b = run(&trial, &grid, &boxes, &Smoothness::None, &lamps[1]).unwrap();
+            for c in 0..3 {
+                prior_mean[c] += e.curve_rel_rmse[c] / subset.len() as f64;
+                boxes_mean[c] += b.curve_rel_rmse[c] / subset.len() as f64;
+            }
+            pred_mean += e.prediction_rel / subset.len() as f64;
+        }
+        assert!(prior_mean.iter().all(|&x| x <= 0.10), "prior mean curve relRMSE {prior_mean:?}");
+        assert!(pred_mean <= 0.015, "prior mean prediction error {pred_mean}");
+        assert!(boxes_mean.iter().zip(&prior_mean).all(|(b, p)| b > p), "boxes {boxes_mean:?} vs prior {prior_mean:?}");
+    }
+}
