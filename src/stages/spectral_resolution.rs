@@ -1,0 +1,444 @@
+//! The `spectral_resolution` stage: mean and max ΔE00 of a ColorChecker under each
+//! illuminant for each bin count and range, against exact integration, with the per-path
+//! cost of carrying N bins; written as `report/spectral_resolution.{json,svg,html}`. With a
+//! `hero:` entry, also the per-pixel noise of 4 hero wavelengths against samples per pixel,
+//! in `report/spectral_resolution_hero.{json,svg}` and a second HTML table.
+
+use std::fmt::Write as _;
+use std::hint::black_box;
+use std::time::Instant;
+
+use anyhow::Context as _;
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::Planner;
+use crate::spectrum::bins::{combine, BoxBins};
+use crate::spectrum::resolution::{binned_error, hero_error};
+use crate::spectrum::{ChartSet, HeroSample, Observer, Spectrum, WavelengthSampler};
+use crate::stage::{Stage, StageContext};
+
+/// Everything the study depends on, resolved at plan time.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StudyParams {
+    /// Which chart (named in the table).
+    pub chart: ChartSet,
+    /// The 24 reflectances `(patch name, reflectance)`, so the key covers their values.
+    pub patches: Vec<(String, Spectrum)>,
+    /// The observer.
+    pub observer: Observer,
+    /// `(name, spectrum)` of each illuminant.
+    pub illuminants: Vec<(String, Spectrum)>,
+    /// Bin counts.
+    pub bins: Vec<usize>,
+    /// Ranges `(lo, hi)` nm.
+    pub ranges: Vec<(f64, f64)>,
+    /// Hero samples per pixel to try (empty: no hero study).
+    pub hero_spp: Vec<usize>,
+    /// Pixels per patch and sample count in the hero study.
+    pub hero_trials: usize,
+}
+
+/// One row of the hero table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeroRow {
+    /// Illuminant name.
+    pub illuminant: String,
+    /// Hero samples (paths) per pixel.
+    pub spp: usize,
+    /// Pixels per patch.
+    pub trials: usize,
+    /// RMS ΔE00 per pixel over patches × trials.
+    pub rms_de00: f64,
+    /// Wavelengths that could not be evaluated.
+    pub dropped: usize,
+    /// Measured cost of one 4-bounce path carrying 4 hero wavelengths, in ns.
+    pub ns_per_path: f64,
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// Illuminant name.
+    pub illuminant: String,
+    /// Range covered (nm).
+    pub range_nm: (f64, f64),
+    /// N.
+    pub bins: usize,
+    /// Bin width (nm).
+    pub bin_width_nm: f64,
+    /// Mean ΔE00 over the patches.
+    pub mean_de00: f64,
+    /// Max ΔE00.
+    pub max_de00: f64,
+    /// The patch with the max.
+    pub worst_patch: String,
+    /// ΔE00 of the binned perfect white.
+    pub white_de00: f64,
+    /// Measured cost of one 4-bounce path carrying N bins (multiply along the path, convert
+    /// to XYZ), in ns.
+    pub ns_per_path: f64,
+}
+
+/// The stage.
+pub struct SpectralResolution {
+    params: StudyParams,
+}
+
+/// Paths per timed batch, and batches per row (the fastest batch is kept: the machine is
+/// shared, and other work only ever adds time).
+const TIMED_PATHS: usize = 4_000;
+const TIMED_BATCHES: usize = 5;
+
+/// The fastest of [`TIMED_BATCHES`] batches of [`TIMED_PATHS`] calls of `path(p)`, in ns per call.
+fn fastest_ns_per_path(mut path: impl FnMut(usize)) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..TIMED_BATCHES {
+        let start = Instant::now();
+        for p in 0..TIMED_PATHS {
+            path(p);
+        }
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    best * 1e9 / TIMED_PATHS as f64
+}
+
+/// Surfaces on a timed path, and the patch each bounce hits.
+const BOUNCES: usize = 4;
+fn patch_at(p: usize, bounce: usize, n: usize) -> usize {
+    (p + 7 * bounce) % n
+}
+
+/// ns per path for N-bin transport: a path from the light over 4 surfaces, each a
+/// component-wise multiply of N values, then the N × 3 conversion to XYZ.
+fn bins_ns_per_path(bins: BoxBins, light: &Spectrum, patches: &[(String, Spectrum)], observer: Observer) -> f64 {
+    let cmf = observer.cmf();
+    let w = bins.weights([&cmf.xyz[0], &cmf.xyz[1], &cmf.xyz[2]]);
+    let emit = bins.averages(light);
+    let albedo: Vec<Vec<f64>> = patches.iter().map(|(_, r)| bins.averages(r)).collect();
+    let mut carried = vec![0.0; bins.len()];
+    fastest_ns_per_path(|p| {
+        carried.copy_from_slice(&emit);
+        for bounce in 0..BOUNCES {
+            carried.iter_mut().zip(&albedo[patch_at(p, bounce, albedo.len())]).for_each(|(c, a)| *c *= a);
+        }
+        black_box(combine(black_box(&carried), &w));
+    })
+}
+
+/// ns per path for hero transport: draw 4 wavelengths, evaluate the light and 4 surfaces
+/// at them, then the Monte Carlo estimate of XYZ.
+fn hero_ns_per_path(light: &Spectrum, patches: &[(String, Spectrum)], observer: Observer) -> f64 {
+    let cmf = observer.cmf();
+    fastest_ns_per_path(|p| {
+        let h = HeroSample::new(WavelengthSampler::Visible, (p as f64 * 0.618_033_988_749_895).fract());
+        let mut carried = h.eval(light);
+        for bounce in 0..BOUNCES {
+            let r = h.eval(&patches[patch_at(p, bounce, patches.len())].1);
+            carried.iter_mut().zip(r).for_each(|(c, r)| *c *= r);
+        }
+        black_box(h.estimate(black_box(carried), [&cmf.xyz[0], &cmf.xyz[1], &cmf.xyz[2]]));
+    })
+}
+
+impl SpectralResolution {
+    /// The study's rows, in illuminant × range × bins order.
+    pub fn rows(&self) -> anyhow::Result<Vec<Row>> {
+        let p = &self.params;
+        let refl: Vec<&Spectrum> = p.patches.iter().map(|(_, s)| s).collect();
+        let mut rows = Vec::new();
+        for (name, light) in &p.illuminants {
+            for &(lo, hi) in &p.ranges {
+                for &n in &p.bins {
+                    let bins = BoxBins::new(lo, hi, n)?;
+                    let e = binned_error(&refl, light, p.observer, bins).with_context(|| format!("illuminant {name}"))?;
+                    rows.push(Row {
+                        illuminant: name.clone(),
+                        range_nm: (lo, hi),
+                        bins: n,
+                        bin_width_nm: bins.width(),
+                        mean_de00: e.mean,
+                        max_de00: e.max,
+                        worst_patch: p.patches[e.worst].0.clone(),
+                        white_de00: e.white,
+                        ns_per_path: bins_ns_per_path(bins, light, &p.patches, p.observer),
+                    });
+                }
+            }
+        }
+        Ok(rows)
+    }
+
+    /// The hero study's rows, in illuminant × spp order (seeded: the same every run).
+    pub fn hero_rows(&self) -> anyhow::Result<Vec<HeroRow>> {
+        use rand::SeedableRng;
+        let p = &self.params;
+        let refl: Vec<&Spectrum> = p.patches.iter().map(|(_, s)| s).collect();
+        let mut rows = Vec::new();
+        for (i, (name, light)) in p.illuminants.iter().enumerate() {
+            let ns_per_path = hero_ns_per_path(light, &p.patches, p.observer);
+            for &spp in &p.hero_spp {
+                let mut rng = rand_pcg::Pcg64::seed_from_u64(((i as u64) << 32) | spp as u64);
+                let e = hero_error(&refl, light, p.observer, WavelengthSampler::Visible, spp, p.hero_trials, &mut rng)
+                    .with_context(|| format!("illuminant {name}"))?;
+                rows.push(HeroRow { illuminant: name.clone(), spp, trials: p.hero_trials, rms_de00: e.rms, dropped: e.dropped, ns_per_path });
+            }
+        }
+        Ok(rows)
+    }
+}
+
+/// The HTML fragment: one table.
+fn html_table(rows: &[Row], chart: ChartSet) -> String {
+    let mut h = format!(
+        "<table class=\"spectral-resolution\">\n<caption>N-bin representation vs exact integration: ΔE00 of the 24 {chart:?} patches (Lab against the exact white)</caption>\n<tr><th>illuminant</th><th>range (nm)</th><th>N</th><th>bin width (nm)</th><th>mean ΔE00</th><th>max ΔE00</th><th>worst patch</th><th>white ΔE00</th><th>ns / path</th></tr>\n"
+    );
+    for r in rows {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}–{}</td><td>{}</td><td>{:.1}</td><td>{:.3}</td><td>{:.3}</td><td>{}</td><td>{:.3}</td><td>{:.0}</td></tr>",
+            r.illuminant, r.range_nm.0, r.range_nm.1, r.bins, r.bin_width_nm, r.mean_de00, r.max_de00, r.worst_patch, r.white_de00, r.ns_per_path
+        );
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+/// The HTML table of the hero study.
+fn html_hero_table(rows: &[HeroRow]) -> String {
+    let mut h = String::from(
+        "<table class=\"spectral-resolution-hero\">\n<caption>4 hero wavelengths (visible pdf): RMS ΔE00 per pixel from spectral sampling alone</caption>\n<tr><th>illuminant</th><th>paths / pixel</th><th>pixels / patch</th><th>RMS ΔE00</th><th>ns / path</th></tr>\n",
+    );
+    for r in rows {
+        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.0}</td></tr>", r.illuminant, r.spp, r.trials, r.rms_de00, r.ns_per_path);
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+/// One curve of a log–log plot: a line, and optional dots (e.g. the max next to a mean).
+struct Curve {
+    label: String,
+    line: Vec<(f64, f64)>,
+    dots: Vec<(f64, f64)>,
+}
+
+/// A log–log SVG plot of `curves`, one colour each.
+fn log_log_plot(path: &std::path::Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> anyhow::Result<()> {
+    let positive = |v: f64| v.max(1e-4);
+    let all = || curves.iter().flat_map(|c| c.line.iter().chain(&c.dots));
+    let x_min = all().map(|p| p.0).fold(f64::INFINITY, f64::min).min(1e9);
+    let x_max = all().map(|p| p.0).fold(x_min * 2.0, f64::max);
+    let y_max = all().map(|p| positive(p.1)).fold(1e-3, f64::max);
+    let y_min = all().map(|p| positive(p.1)).fold(y_max, f64::min);
+    let root = SVGBackend::new(path, (760, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d((x_min * 0.8..x_max * 1.25).log_scale(), (y_min * 0.5..y_max * 2.0).log_scale())?;
+    chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw()?;
+    for (i, c) in curves.iter().enumerate() {
+        let colour = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(c.line.iter().map(|&(x, y)| (x, positive(y))), colour.stroke_width(2)))?
+            .label(c.label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+        chart.draw_series(c.dots.iter().map(|&(x, y)| Circle::new((x, positive(y)), 3, colour.filled())))?;
+    }
+    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// The bins plot: mean (line) and max (dots) ΔE00 against N, one curve per illuminant × range.
+fn bins_curves(rows: &[Row]) -> Vec<Curve> {
+    let mut curves: Vec<Curve> = Vec::new();
+    for r in rows {
+        let label = format!("{}, {}–{} nm", r.illuminant, r.range_nm.0, r.range_nm.1);
+        let i = curves.iter().position(|c| c.label == label).unwrap_or_else(|| {
+            curves.push(Curve { label, line: Vec::new(), dots: Vec::new() });
+            curves.len() - 1
+        });
+        curves[i].line.push((r.bins as f64, r.mean_de00));
+        curves[i].dots.push((r.bins as f64, r.max_de00));
+    }
+    curves
+}
+
+/// The hero plot: RMS ΔE00 against paths per pixel, one curve per illuminant.
+fn hero_curves(rows: &[HeroRow]) -> Vec<Curve> {
+    let mut curves: Vec<Curve> = Vec::new();
+    for r in rows {
+        let i = curves.iter().position(|c| c.label == r.illuminant).unwrap_or_else(|| {
+            curves.push(Curve { label: r.illuminant.clone(), line: Vec::new(), dots: Vec::new() });
+            curves.len() - 1
+        });
+        curves[i].line.push((r.spp as f64, r.rms_de00));
+    }
+    curves
+}
+
+impl Stage for SpectralResolution {
+    fn kind(&self) -> &'static str {
+        "spectral_resolution"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("study parameters serialise")
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
+        let rows = self.rows()?;
+        let report = ctx.out_dir().join("report");
+        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        ctx.write_json("report/spectral_resolution.json", &rows)?;
+        let mut html = html_table(&rows, self.params.chart);
+        log_log_plot(&report.join("spectral_resolution.svg"), "Colour error of N box bins vs exact integration", "bins N", "ΔE00 (mean: line, max: dots)", &bins_curves(&rows))
+            .context("drawing report/spectral_resolution.svg")?;
+        if !self.params.hero_spp.is_empty() {
+            let hero = self.hero_rows()?;
+            ctx.write_json("report/spectral_resolution_hero.json", &hero)?;
+            html.push_str(&html_hero_table(&hero));
+            log_log_plot(&report.join("spectral_resolution_hero.svg"), "Noise of 4 hero wavelengths (visible pdf)", "paths per pixel", "RMS ΔE00 per pixel", &hero_curves(&hero))
+                .context("drawing report/spectral_resolution_hero.svg")?;
+        }
+        let html_path = report.join("spectral_resolution.html");
+        std::fs::write(&html_path, html).with_context(|| format!("writing {}", html_path.display()))?;
+        if let Some(worst) = rows.iter().max_by(|a, b| a.max_de00.total_cmp(&b.max_de00)) {
+            ctx.set_meta("worst_max_de00", worst.max_de00);
+        }
+        ctx.set_meta("rows", rows.len());
+        ctx.set_meta("build", if cfg!(debug_assertions) { "debug" } else { "release" });
+        Ok(())
+    }
+}
+
+/// Plans the study if the manifest has a `spectral_resolution:` section: resolves the named
+/// illuminants and checks bin counts and ranges, pointing at the manifest on error.
+pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
+    let Some(s) = &p.manifest.spectral_resolution else { return Ok(()) };
+    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
+    if s.illuminants.is_empty() || s.bins.is_empty() || s.ranges.is_empty() {
+        anyhow::bail!("spectral_resolution: `illuminants`, `bins` and `ranges` each need one entry at least");
+    }
+    let mut illuminants = Vec::new();
+    for name in &s.illuminants {
+        let spectrum = p.spectrum(&name.value).with_context(|| format!("spectral_resolution: illuminant at {}", at(&name.referenced)))?;
+        illuminants.push((name.value.clone(), spectrum));
+    }
+    let mut ranges = Vec::new();
+    for r in &s.ranges {
+        let [lo, hi] = r.value;
+        let n = s.bins[0].value.max(1);
+        BoxBins::new(lo, hi, n).with_context(|| format!("spectral_resolution: range at {}", at(&r.referenced)))?;
+        ranges.push((lo, hi));
+    }
+    for b in &s.bins {
+        if b.value == 0 {
+            anyhow::bail!("spectral_resolution: bins at {}: 0 bins; use 1 or more", at(&b.referenced));
+        }
+    }
+    let (hero_spp, hero_trials) = match &s.hero {
+        None => (Vec::new(), 0),
+        Some(h) => {
+            for v in h.spp.iter().chain([&h.trials]) {
+                if v.value == 0 {
+                    anyhow::bail!("spectral_resolution: hero at {}: 0; paths per pixel and trials must be 1 or more", at(&v.referenced));
+                }
+            }
+            (h.spp.iter().map(|v| v.value).collect(), h.trials.value)
+        }
+    };
+    let params = StudyParams {
+        chart: s.chart,
+        patches: s.chart.patches().iter().map(|p| (p.name.clone(), p.reflectance.clone())).collect(),
+        observer: s.observer,
+        illuminants,
+        bins: s.bins.iter().map(|b| b.value).collect(),
+        ranges,
+        hero_spp,
+        hero_trials,
+    };
+    p.add("spectral_resolution", Box::new(SpectralResolution { params }), vec![]);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spectrum::blackbody::cie_a_spectrum;
+
+    fn study(bins: Vec<usize>, ranges: Vec<(f64, f64)>, hero_spp: Vec<usize>) -> SpectralResolution {
+        SpectralResolution {
+            params: StudyParams {
+                chart: ChartSet::Ohta,
+                patches: ChartSet::Ohta.patches().iter().map(|p| (p.name.clone(), p.reflectance.clone())).collect(),
+                observer: Observer::Cie1931TwoDegree,
+                illuminants: vec![("A".into(), cie_a_spectrum())],
+                bins,
+                ranges,
+                hero_spp,
+                hero_trials: 2,
+            },
+        }
+    }
+
+    #[test]
+    fn run_writes_the_report_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut ctx = StageContext::new(Default::default(), dir.path().to_path_buf(), indicatif::ProgressBar::hidden());
+        study(vec![3, 9, 32], vec![(380.0, 780.0), (400.0, 700.0)], vec![1, 8]).run(&mut ctx).unwrap();
+        let rows: Vec<Row> = serde_json::from_slice(&std::fs::read(dir.path().join("report/spectral_resolution.json")).unwrap()).unwrap();
+        assert_eq!(rows.len(), 6);
+        let nine = rows.iter().find(|r| r.bins == 9 && r.range_nm == (380.0, 780.0)).unwrap();
+        assert!((nine.mean_de00 / 1.23 - 1.0).abs() < 0.1 && nine.ns_per_path > 0.0);
+        let svg = std::fs::read_to_string(dir.path().join("report/spectral_resolution.svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("A, 380–780 nm"), "{}", &svg[..200.min(svg.len())]);
+        let html = std::fs::read_to_string(dir.path().join("report/spectral_resolution.html")).unwrap();
+        assert_eq!(html.matches("<tr>").count(), 7 + 3);
+        let hero: Vec<HeroRow> = serde_json::from_slice(&std::fs::read(dir.path().join("report/spectral_resolution_hero.json")).unwrap()).unwrap();
+        assert_eq!(hero.iter().map(|h| h.spp).collect::<Vec<_>>(), [1, 8]);
+        assert!(hero[1].rms_de00 < hero[0].rms_de00 && hero[0].ns_per_path > 0.0, "{hero:?}");
+        assert!(std::fs::read_to_string(dir.path().join("report/spectral_resolution_hero.svg")).unwrap().contains("paths per pixel"));
+        assert_eq!(ctx.meta()["rows"], 6);
+    }
+
+    fn plan_yaml(yaml: &str) -> anyhow::Result<crate::dag::PlanBuilder> {
+        let manifest: crate::manifest::Manifest = serde_saphyr::from_str(yaml).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut builder = crate::dag::PlanBuilder::default();
+        crate::stages::plan(&manifest, std::path::Path::new(env!("CARGO_MANIFEST_DIR")), "study", &mut builder)?;
+        Ok(builder)
+    }
+
+    #[test]
+    fn the_experiment_plans_one_stage_with_resolved_illuminants() {
+        let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/spectral_resolution.yaml")).unwrap();
+        let builder = plan_yaml(&yaml).unwrap();
+        let nodes = builder.nodes();
+        assert_eq!(nodes.len(), 1);
+        assert_eq!((nodes[0].label.as_str(), nodes[0].stage.kind()), ("study/spectral_resolution", "spectral_resolution"));
+        let params: StudyParams = serde_json::from_value(nodes[0].stage.params()).unwrap();
+        assert_eq!((params.illuminants.len(), params.bins.len(), params.ranges.len(), params.patches.len()), (2, 6, 2, 24));
+        assert_eq!((params.hero_spp, params.hero_trials), (vec![1, 4, 16, 64, 256], 200));
+    }
+
+    #[test]
+    fn bad_sections_point_at_the_manifest() {
+        let base = "version: 1\nspectra:\n  A: cie_a_closed_form\nspectral_resolution:\n  chart: ohta\n";
+        let e = plan_yaml(&format!("{base}  illuminants: [B]\n  bins: [9]\n  ranges: [[380, 780]]\n")).err().unwrap();
+        assert!(format!("{e:#}").contains("illuminant at line 6, column 17: no spectrum named \"B\""), "{e:#}");
+        let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9, 0]\n  ranges: [[380, 780]]\n")).err().unwrap();
+        assert!(e.to_string().contains("bins at line 7, column 13: 0 bins"), "{e:#}");
+        let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[780, 380]]\n")).err().unwrap();
+        assert!(format!("{e:#}").contains("range at line 8, column 12") && format!("{e:#}").contains("lo < hi"), "{e:#}");
+        let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[380, 780]]\n  hero: {{spp: [4], trials: 0}}\n")).err().unwrap();
+        assert!(e.to_string().contains("hero at line 9, column 28: 0"), "{e:#}");
+    }
+}
