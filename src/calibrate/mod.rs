@@ -1,12 +1,15 @@
 //! Camera calibration from chart photographs: reading images, locating patches, the
 //! response curve, and spectral sensitivities.
 
+pub mod accuracy;
 pub mod basis;
+pub mod calibration;
 pub mod cameras;
 pub mod chart;
 pub mod grid;
 pub mod homography;
 pub mod photo;
+pub mod plots;
 pub mod qp;
 pub mod response;
 pub mod response_fit;
