@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success; 1 a manifest is invalid or a stage failed; 2 bad usage.
 
+mod color;
 mod logging;
 mod summary;
 
@@ -60,6 +61,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Colour of reflectance samples under an illuminant: XYZ, xy, Lab, sRGB, and the error
+    /// of an N-bin spectral representation.
+    Color(color::ColorArgs),
 }
 
 #[derive(Args, Debug)]
@@ -111,6 +115,7 @@ fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Color(args) => color::run(args).map(|()| ExitCode::SUCCESS),
     }
 }
 
