@@ -32,7 +32,8 @@ pub struct Film<const K: usize> {
     pub spp: u32,
     /// Row-major per-pixel channel means.
     pub mean: Vec<[f64; K]>,
-    /// Row-major per-pixel variance of the mean of the tracked channel.
+    /// Row-major per-pixel variance of the mean of the tracked channel (the unbiased sample
+    /// variance over spp; 0 when spp = 1, where there is no estimate, so no Inf escapes).
     pub variance: Vec<f64>,
 }
 
@@ -82,7 +83,7 @@ pub fn render<const N: usize, const K: usize>(
                 let i = (y * w + x) as usize;
                 mean[i] = p.sum.map(|s| s / n);
                 let m = mean[i][tracked];
-                variance[i] = if sampling.spp > 1 { ((p.tracked_sq / n - m * m) * n / (n - 1.0)).max(0.0) / n } else { f64::INFINITY };
+                variance[i] = if sampling.spp > 1 { ((p.tracked_sq / n - m * m) * n / (n - 1.0)).max(0.0) / n } else { 0.0 };
             }
         }
     }
