@@ -5,7 +5,10 @@
 //! * the curves' relative RMSE per channel, ‖k ŝ − s‖/‖s‖ on the grid with the per-channel
 //!   scale k that minimises it (exposure is unknown in a real capture);
 //! * the prediction error of the recovered camera on the chart under D65: the mean over
-//!   patches of ‖k ρ̂ − ρ‖/‖ρ‖ with one overall least-squares k, and the mean RGB angle.
+//!   patches of ‖k ρ̂ − ρ‖/‖ρ‖ with one overall least-squares k, and the mean RGB angle;
+//! * the colour error: each camera (true and recovered) gets its least-squares 3 × 3
+//!   camera-to-XYZ matrix on the chart under D65 (CIE 1931 2°), and the mean CIEDE2000
+//!   between the two cameras' colour-corrected patches is what calibrating cost.
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -41,6 +44,9 @@ pub struct Errors {
     pub prediction_rel: f64,
     /// Mean RGB angle (degrees) on the chart under the evaluation lamp.
     pub prediction_angle_deg: f64,
+    /// Mean ΔE00 between the recovered and the true camera after each one's fitted
+    /// camera-to-XYZ matrix, on the chart under the evaluation lamp.
+    pub delta_e00: f64,
 }
 
 /// Simulates the photographs, fits, and measures the errors against `truth` under `eval`.
@@ -74,7 +80,27 @@ pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, e
     let want = synth::signals(trial.truth, eval, trial.reflectances, 1.0);
     let got = synth::signals(&recovered, eval, trial.reflectances, 1.0);
     let (prediction_rel, prediction_angle_deg) = prediction_errors(&want, &got);
-    Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg })
+    let delta_e00 = colour_error(&want, &got, trial.reflectances, eval)?;
+    Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg, delta_e00 })
+}
+
+/// Mean ΔE00 between two cameras' colour-corrected values of `reflectances` under `lamp`:
+/// each camera's RGB goes through its own least-squares 3 × 3 matrix onto the true XYZ.
+pub fn colour_error(a: &[[f64; 3]], b: &[[f64; 3]], reflectances: &[Spectrum], lamp: &Spectrum) -> anyhow::Result<f64> {
+    use crate::spectrum::{Observer, lab::Lab, xyz};
+    use nalgebra::DMatrix;
+    let observer = Observer::Cie1931TwoDegree;
+    let white = xyz::white_point(lamp, observer)?;
+    let targets: Vec<[f64; 3]> = reflectances.iter().map(|r| xyz::reflective_xyz(r, lamp, observer).map(|x| x.to_array())).collect::<Result<_, _>>()?;
+    let t = DMatrix::from_fn(targets.len(), 3, |i, j| targets[i][j]);
+    let corrected = |rgb: &[[f64; 3]]| -> anyhow::Result<Vec<Lab>> {
+        let m = DMatrix::from_fn(rgb.len(), 3, |i, j| rgb[i][j]);
+        let fit = m.clone().svd(true, true).solve(&t, 1e-12).map_err(|e| anyhow::anyhow!("camera-to-XYZ matrix: {e}"))?;
+        let xyz = m * fit;
+        Ok((0..rgb.len()).map(|i| Lab::from_xyz(xyz::Xyz::from_array([xyz[(i, 0)], xyz[(i, 1)], xyz[(i, 2)]]), white)).collect())
+    };
+    let (la, lb) = (corrected(a)?, corrected(b)?);
+    Ok(la.iter().zip(&lb).map(|(x, y)| x.delta_e2000(*y)).sum::<f64>() / la.len() as f64)
 }
 
 /// min_k ‖k f − t‖ / ‖t‖.

@@ -42,7 +42,7 @@ pub enum ResponseMode {
 }
 
 /// One photograph and what the user knows about it.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PhotoInput {
     /// The image file.
     pub path: PathBuf,
@@ -55,7 +55,7 @@ pub struct PhotoInput {
 }
 
 /// Everything the calibration needs beside the photographs.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Settings {
     /// The wavelengths on which the sensitivities are solved.
     pub grid: Grid,

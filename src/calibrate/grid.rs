@@ -5,7 +5,7 @@
 use crate::spectrum::{Nm, Spectrum};
 
 /// Uniformly spaced wavelengths `first, first + step, …, last` (nm).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Grid {
     wavelengths: Vec<Nm>,
     step: Nm,

@@ -19,6 +19,7 @@
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
 //!   smoothness: none               # cross_validated / {fixed: {tau: 1e-4}}
 //!   wavelengths: [400, 720, 10]
+//!   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # optional, report only
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -197,6 +198,9 @@ pub struct CalibrateSection {
     /// Smoothness regularisation (default: cross-validated for `fine`, none otherwise).
     #[serde(default)]
     pub smoothness: Option<crate::calibrate::sensitivity_fit::Smoothness>,
+    /// A camera CSV to compare the result with in the report (never used by the fit).
+    #[serde(default)]
+    pub reference_camera: Option<Spanned<String>>,
     /// First, last and step wavelength of the solve grid (nm); 400, 720, 10 by default.
     #[serde(default)]
     pub wavelengths: Option<Spanned<[f64; 3]>>,
@@ -228,4 +232,28 @@ fn default_order() -> usize {
 }
 fn default_dm_smoothness() -> f64 {
     20.0
+}
+
+/// The `calibration_accuracy:` section: leave-one-camera-out recovery of every camera in a
+/// directory, for each noise level, basis and set of lamps.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AccuracySection {
+    /// A directory of camera CSVs (relative to the manifest): each is the truth in turn, and
+    /// the others are the prior's training set.
+    pub cameras: Spanned<String>,
+    /// The chart.
+    #[serde(default = "default_chart")]
+    pub chart: ChartSet,
+    /// Noise σ as fractions of the largest patch value.
+    pub noise: Vec<f64>,
+    /// Bases to compare (the prior's training cameras are the other cameras).
+    pub bases: Vec<crate::calibrate::basis::BasisKind>,
+    /// Sets of lamps (names in `spectra:`), one photograph per lamp.
+    pub lamp_sets: Vec<Vec<Spanned<String>>>,
+    /// The lamp under which predictions are evaluated (a name in `spectra:`).
+    pub evaluate: Spanned<String>,
+    /// Solve grid, as in `calibrate:`.
+    #[serde(default)]
+    pub wavelengths: Option<Spanned<[f64; 3]>>,
 }

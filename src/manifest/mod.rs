@@ -52,6 +52,9 @@ pub struct Manifest {
     /// Camera calibration from a chart photograph.
     #[serde(default)]
     pub calibrate: Option<calibrate::CalibrateSection>,
+    /// How well calibration recovers known cameras (leave-one-camera-out study).
+    #[serde(default)]
+    pub calibration_accuracy: Option<calibrate::AccuracySection>,
     /// Geometry, materials and lights.
     #[serde(default)]
     pub scene: Option<scene::SceneSection>,

@@ -6,6 +6,9 @@
 //! plan deduplicates the stages variants share), then one [`report`] stage that depends on
 //! everything planned for the experiment.
 
+pub mod calibrate;
+pub mod calibration_accuracy;
+pub mod photograph;
 pub mod report;
 
 pub mod spectral_resolution;
@@ -56,7 +59,7 @@ pub type PlanFn = fn(&mut Planner) -> anyhow::Result<()>;
 
 /// Every stage module's planner, in dependency order (a planner may use what earlier ones
 /// added to `Planner::planned`).
-pub const PLANNERS: &[PlanFn] = &[spectral_resolution::plan];
+pub const PLANNERS: &[PlanFn] = &[spectral_resolution::plan, photograph::plan, calibrate::plan, calibration_accuracy::plan];
 
 /// Plans every stage one manifest (variant) asks for.
 pub fn plan(manifest: &Manifest, dir: &Path, experiment: &str, builder: &mut PlanBuilder) -> anyhow::Result<BTreeMap<String, NodeId>> {

@@ -1,0 +1,21 @@
+version: 1
+description: >
+  How well does one ColorChecker photograph recover a camera? Every camera in data/cameras is
+  recovered in turn from simulated chart values (exact spectral integration, Gaussian noise
+  with σ a fraction of the largest patch value), left out of the PCA prior it is tested
+  against, for 9 boxes (the notes' baseline), 8 Gaussians, a fine 10 nm basis with
+  cross-validated smoothness, and the prior (mean + 2 components), from one photo under A
+  or one under A plus one under D65. Errors: curve relative RMSE per channel (after a
+  per-channel scale), mean relative RGB error and ΔE00 (after fitted camera-to-XYZ
+  matrices) of the chart under D65. Physics notes §5.3.
+spectra:
+  A: {cie: A}
+  D65: {cie: D65}
+calibration_accuracy:
+  cameras: ../data/cameras
+  chart: ohta
+  noise: [0, 0.005, 0.02]
+  bases: [{boxes: {n: 9}}, {gaussian: {n: 8}}, {fine: {step_nm: 10}}, {prior: {components: 2}}]
+  lamp_sets: [[A], [A, D65]]
+  evaluate: D65
+  wavelengths: [400, 720, 10]

@@ -1,0 +1,328 @@
+//! The `calibrate` stage: the camera from chart photographs. Outputs `sensitivities.json`
+//! (a [`Sensitivities`], what `camera: {from: calibrate}` reads), `curves.csv`, `fit.json`
+//! (basis, coefficients, response curve, statistics, per-patch values and flags, the input
+//! files' BLAKE3 hashes) and report material under `report/`.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use serde::{Deserialize, Serialize};
+
+use super::Planner;
+use super::photograph::{PhotoRecord, response_curve};
+use crate::calibrate::accuracy::{default_smoothness, scaled_rel_error};
+use crate::calibrate::basis::BasisKind;
+use crate::calibrate::calibration::{self, Calibration, Flag, PhotoInput, ResponseMode, Settings};
+use crate::calibrate::chart::NEUTRALS;
+use crate::calibrate::grid::Grid;
+use crate::calibrate::plots::{Series, Style, plot};
+use crate::calibrate::sensitivity_fit::predict;
+use crate::calibrate::cameras;
+use crate::manifest::calibrate::{BasisSpec, PhotoSource, ResponseModeSpec};
+use crate::spectrum::{Sensitivities, Spectrum};
+use crate::stage::{Stage, StageContext};
+
+/// Everything the calibration depends on, resolved at plan time.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CalibrateParams {
+    /// Photographs on disk (empty when they come from the `photograph` stage).
+    pub files: Vec<PhotoInput>,
+    /// Lamps by name, for photographs from the `photograph` stage.
+    pub lamps: Vec<(String, Spectrum)>,
+    /// The calibration settings.
+    pub settings: Settings,
+    /// A camera to compare against in the report (never used by the fit).
+    pub reference: Option<Sensitivities>,
+}
+
+/// The stage.
+pub struct Calibrate {
+    /// Its parameters.
+    pub params: CalibrateParams,
+}
+
+/// What `fit.json` holds.
+#[derive(Serialize)]
+struct FitRecord<'a> {
+    basis: &'a BasisKind,
+    calibration: &'a Calibration,
+    input_hashes: Vec<(String, String)>,
+    reference_curve_rel_rmse: Option<[f64; 3]>,
+}
+
+const CHANNELS: [&str; 3] = ["red", "green", "blue"];
+
+impl Calibrate {
+    /// The photographs: given files, or the `photograph` input's records with their lamps.
+    fn photos(&self, ctx: &StageContext) -> anyhow::Result<Vec<PhotoInput>> {
+        if !self.params.files.is_empty() {
+            return Ok(self.params.files.clone());
+        }
+        let input = ctx.input("photograph")?;
+        let records: Vec<PhotoRecord> = input.read_json("photos.json")?;
+        records
+            .into_iter()
+            .map(|r| {
+                let lamp = self.params.lamps.iter().find(|(n, _)| *n == r.lamp).map(|(_, s)| s.clone());
+                let lamp = lamp.with_context(|| format!("photograph {} was taken under lamp {:?}, which the calibration was not given", r.file, r.lamp))?;
+                Ok(PhotoInput { path: input.file(&r.file)?.to_path_buf(), lamp, exposure: r.exposure, corners: r.corners })
+            })
+            .collect()
+    }
+}
+
+impl Stage for Calibrate {
+    fn kind(&self) -> &'static str {
+        "calibrate"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("calibration parameters serialise")
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        self.params.files.iter().map(|f| f.path.clone()).collect()
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
+        let photos = self.photos(ctx)?;
+        let cal = calibration::calibrate(&photos, &self.params.settings)?;
+        let grid = &self.params.settings.grid;
+        let input_hashes = photos
+            .iter()
+            .map(|p| Ok((p.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), blake3::hash(&std::fs::read(&p.path)?).to_hex().to_string())))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let reference = self.params.reference.as_ref().map(|r| std::array::from_fn(|c| scaled_rel_error(&cal.fit.channels[c].curve, &grid.sample(&r.channels[c]))));
+        ctx.write_json("sensitivities.json", &cal.sensitivities)?;
+        ctx.write_json("fit.json", &FitRecord { basis: &self.params.settings.basis, calibration: &cal, input_hashes, reference_curve_rel_rmse: reference })?;
+        let mut csv = String::from("wavelength_nm,r,g,b,r_sigma,g_sigma,b_sigma\n");
+        for (i, l) in grid.wavelengths().iter().enumerate() {
+            let ch = &cal.fit.channels;
+            let _ = writeln!(csv, "{l},{},{},{},{},{},{}", ch[0].curve[i], ch[1].curve[i], ch[2].curve[i], ch[0].uncertainty[i], ch[1].uncertainty[i], ch[2].uncertainty[i]);
+        }
+        std::fs::write(ctx.out_dir().join("curves.csv"), csv).context("writing curves.csv")?;
+        let report = ctx.out_dir().join("report");
+        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        self.figures(&report, &cal, &photos)?;
+        std::fs::write(report.join("calibration.html"), html(&cal, reference)).context("writing report/calibration.html")?;
+        for (c, name) in CHANNELS.iter().enumerate() {
+            ctx.set_meta(&format!("effective_rank_{name}"), cal.fit.channels[c].effective_rank);
+            if let Some(e) = reference {
+                ctx.set_meta(&format!("curve_rel_rmse_{name}"), e[c]);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Calibrate {
+    /// The four figures: curves, measured vs predicted, residuals, response with greys.
+    fn figures(&self, report: &std::path::Path, cal: &Calibration, photos: &[PhotoInput]) -> anyhow::Result<()> {
+        let grid = &self.params.settings.grid;
+        let wl = grid.wavelengths();
+        let peak = cal.fit.channels.iter().flat_map(|c| c.curve.iter()).copied().fold(f64::MIN_POSITIVE, f64::max);
+        let mut curves: Vec<Series> = (0..3)
+            .map(|c| Series { label: format!("fitted {}", CHANNELS[c]), points: wl.iter().zip(&cal.fit.channels[c].curve).map(|(&l, &v)| (l, v / peak)).collect(), style: Style::Line, colour: c })
+            .collect();
+        if let Some(r) = &self.params.reference {
+            // The reference scaled per channel onto the fit, as the curve error is measured.
+            for c in 0..3 {
+                let t = grid.sample(&r.channels[c]);
+                let f = &cal.fit.channels[c].curve;
+                let k = f.iter().zip(&t).map(|(a, b)| a * b).sum::<f64>() / t.iter().map(|b| b * b).sum::<f64>().max(f64::MIN_POSITIVE);
+                curves.push(Series { label: format!("reference {}", CHANNELS[c]), points: wl.iter().zip(&t).map(|(&l, &v)| (l, k * v / peak)).collect(), style: Style::Dashed, colour: c });
+            }
+        }
+        plot(&report.join("curves.svg"), "Recovered spectral sensitivities", "wavelength (nm)", "relative sensitivity", &curves)?;
+
+        let refl: Vec<Vec<f64>> = self.params.settings.reflectances.iter().map(|r| grid.sample(r)).collect();
+        let mut scatter = Vec::new();
+        for (o, (photo, p)) in cal.photos.iter().zip(photos).enumerate() {
+            let predicted = predict(grid, &std::array::from_fn(|c| cal.fit.channels[c].curve.clone()), &grid.sample(&p.lamp), &refl);
+            for c in 0..3 {
+                let points = (0..photo.linear.len()).filter(|&k| photo.flags[k][c] == Flag::Ok).map(|k| (photo.linear[k].mean[c], p.exposure * predicted[k][c])).collect();
+                scatter.push(Series { label: format!("photo {} {}", o + 1, CHANNELS[c]), points, style: Style::Dots, colour: c });
+            }
+        }
+        plot(&report.join("patches.svg"), "Measured vs predicted patch values (used patches)", "measured (linear, 1 = clipping)", "predicted", &scatter)?;
+
+        let residuals: Vec<Series> = (0..3)
+            .map(|c| {
+                let ch = &cal.fit.channels[c];
+                let points = ch.rows.iter().zip(&ch.residuals).map(|(&(o, p), &r)| ((p + 1) as f64 + 0.2 * (c as f64 - 1.0) + 0.05 * o as f64, 100.0 * r)).collect();
+                Series { label: CHANNELS[c].to_string(), points, style: Style::Dots, colour: c }
+            })
+            .collect();
+        plot(&report.join("residuals.svg"), "Residual per patch (measured − predicted)", "patch (1 = dark skin … 24 = black)", "% of the largest value", &residuals)?;
+
+        let first = &cal.photos[0];
+        let mut response: Vec<Series> = (0..3)
+            .map(|c| Series { label: format!("inverse response {}", CHANNELS[c]), points: (0..=100).map(|i| i as f64 / 100.0).map(|v| (v, cal.response[c].to_linear(v))).collect(), style: Style::Line, colour: c })
+            .collect();
+        for c in 0..3 {
+            let points = NEUTRALS.iter().filter(|&&p| first.flags[p][c] == Flag::Ok).map(|&p| (first.codes[p][c], first.linear[p].mean[c])).collect();
+            response.push(Series { label: format!("greys {}", CHANNELS[c]), points, style: Style::Dots, colour: c });
+        }
+        plot(&report.join("response.svg"), "Response curve (code → linear) with the grey patches", "code value", "linear signal (1 = clipping)", &response)?;
+        Ok(())
+    }
+}
+
+/// The HTML tables: fit statistics per channel, and the flagged patches.
+fn html(cal: &Calibration, reference: Option<[f64; 3]>) -> String {
+    let mut h = String::from("<table class=\"calibration\">\n<caption>Sensitivity fit per channel</caption>\n<tr><th>channel</th><th>τ</th><th>CV RMS %</th><th>condition number</th><th>effective rank</th><th>residual RMS %</th><th>curve relRMSE vs reference %</th></tr>\n");
+    for (c, ch) in cal.fit.channels.iter().enumerate() {
+        let rms = (ch.residuals.iter().map(|r| r * r).sum::<f64>() / ch.residuals.len().max(1) as f64).sqrt();
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{:.1e}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td></tr>",
+            CHANNELS[c],
+            ch.tau,
+            ch.cv_rms.map_or("–".into(), |v| format!("{:.2}", 100.0 * v)),
+            ch.condition_number.map_or("singular".into(), |v| format!("{v:.3e}")),
+            ch.effective_rank,
+            100.0 * rms,
+            reference.map_or("–".into(), |e| format!("{:.1}", 100.0 * e[c]))
+        );
+    }
+    h.push_str("</table>\n<table class=\"calibration-flags\">\n<caption>Patch values left out of the fit</caption>\n<tr><th>photo</th><th>patch</th><th>channel</th><th>why</th></tr>\n");
+    for (o, photo) in cal.photos.iter().enumerate() {
+        for (p, flags) in photo.flags.iter().enumerate() {
+            for (c, f) in flags.iter().enumerate().filter(|(_, f)| **f != Flag::Ok) {
+                let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:?}</td></tr>", o + 1, p + 1, CHANNELS[c], f);
+            }
+        }
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+/// The basis from its manifest form, with its training cameras (for the prior).
+fn basis(spec: &BasisSpec, dir: &std::path::Path) -> anyhow::Result<(BasisKind, Vec<Sensitivities>)> {
+    Ok(match spec {
+        BasisSpec::Boxes { n } => (BasisKind::Boxes { n: *n }, Vec::new()),
+        BasisSpec::Gaussian { n } => (BasisKind::Gaussian { n: *n }, Vec::new()),
+        BasisSpec::Fine { step_nm } => (BasisKind::Fine { step_nm: *step_nm }, Vec::new()),
+        BasisSpec::Prior { components, cameras: folder, exclude } => {
+            let at = format!("line {}, column {}", folder.referenced.line(), folder.referenced.column());
+            let files = cameras::camera_files(&dir.join(&folder.value)).with_context(|| format!("calibrate: basis prior cameras at {at}"))?;
+            let kept: Vec<_> = files.iter().filter(|f| !f.file_name().is_some_and(|n| exclude.iter().any(|e| n.to_string_lossy() == *e))).collect();
+            let training = kept.iter().map(|f| cameras::read_camera(f)).collect::<anyhow::Result<Vec<_>>>()?;
+            (BasisKind::Prior { components: *components }, training)
+        }
+    })
+}
+
+/// Plans the stage if the manifest has a `calibrate:` section; with `photos: photograph` it
+/// depends on the `photograph` stage, whose lamps it takes by name.
+pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
+    let Some(s) = &p.manifest.calibrate else { return Ok(()) };
+    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
+    let [first, last, step] = s.wavelengths.as_ref().map_or([400.0, 720.0, 10.0], |w| w.value);
+    let grid = Grid::new(first, last, step).with_context(|| format!("calibrate: wavelengths{}", s.wavelengths.as_ref().map(|w| format!(" at {}", at(&w.referenced))).unwrap_or_default()))?;
+    let (kind, training) = basis(&s.basis, p.dir)?;
+    let response = match &s.response {
+        ResponseModeSpec::Given(r) => ResponseMode::Given(response_curve(r)),
+        ResponseModeSpec::Greys { order, per_channel } => ResponseMode::Greys { order: *order, per_channel: *per_channel },
+        ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
+    };
+    if let ResponseMode::Given(curve) = &response {
+        curve.validate().context("calibrate: response")?;
+    }
+    let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
+    let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(), training };
+    let reference = match &s.reference_camera {
+        Some(f) => Some(cameras::read_camera(&p.dir.join(&f.value)).with_context(|| format!("calibrate: reference_camera at {}", at(&f.referenced)))?),
+        None => None,
+    };
+    let (files, lamps, deps) = match &s.photos {
+        PhotoSource::Files(list) => {
+            anyhow::ensure!(!list.is_empty(), "calibrate: `photos: {{files: [...]}}` lists no photograph");
+            let mut files = Vec::new();
+            for f in list {
+                let lamp = p.spectrum(&f.lamp.value).with_context(|| format!("calibrate: lamp at {}", at(&f.lamp.referenced)))?;
+                let path = p.dir.join(&f.file.value);
+                anyhow::ensure!(path.is_file(), "calibrate: photo at {}: {} does not exist (paths are relative to the manifest)", at(&f.file.referenced), path.display());
+                files.push(PhotoInput { path, lamp, exposure: f.exposure, corners: f.corners.value });
+            }
+            (files, Vec::new(), Vec::new())
+        }
+        PhotoSource::Photograph => {
+            let node = *p.planned.get("photograph").context("calibrate: `photos: photograph` needs a `photograph:` section in the same manifest")?;
+            let section = p.manifest.photograph.as_ref().expect("planned photograph has a section");
+            let lamps = section.lamps.iter().map(|n| Ok((n.value.clone(), p.spectrum(&n.value)?))).collect::<anyhow::Result<Vec<_>>>()?;
+            (Vec::new(), lamps, vec![("photograph", node)])
+        }
+    };
+    for (name, lamp) in &lamps {
+        settings.grid.check_covered(lamp, &format!("calibrate: the lamp {name:?}"))?;
+    }
+    for f in &files {
+        settings.grid.check_covered(&f.lamp, &format!("calibrate: the lamp of {}", f.path.display()))?;
+    }
+    p.add("calibrate", Box::new(Calibrate { params: CalibrateParams { files, lamps, settings, reference } }), deps);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use crate::stage::{Artifact, StageContext};
+
+    fn plan_yaml(yaml: &str) -> anyhow::Result<crate::dag::PlanBuilder> {
+        let manifest: crate::manifest::Manifest = serde_saphyr::from_str(yaml).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut builder = crate::dag::PlanBuilder::default();
+        crate::stages::plan(&manifest, &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments"), "cal", &mut builder)?;
+        Ok(builder)
+    }
+
+    /// The experiment's two stages run in order, the second seeing only the first's files.
+    #[test]
+    fn the_calibration_experiment_photographs_and_calibrates() {
+        let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration.yaml")).unwrap();
+        let builder = plan_yaml(&yaml).unwrap();
+        let nodes = builder.nodes();
+        let kinds: Vec<&str> = nodes.iter().map(|n| n.stage.kind()).collect();
+        assert_eq!(kinds, ["photograph", "calibrate"]);
+        assert_eq!(nodes[1].deps, [("photograph".to_string(), crate::dag::NodeId(0))]);
+        let shot = tempfile::tempdir().unwrap();
+        let mut ctx = StageContext::new(BTreeMap::new(), shot.path().to_path_buf(), indicatif::ProgressBar::hidden());
+        nodes[0].stage.run(&mut ctx).unwrap();
+        let files: BTreeMap<String, std::path::PathBuf> = std::fs::read_dir(shot.path()).unwrap().map(|e| e.unwrap()).map(|e| (e.file_name().into_string().unwrap(), e.path())).collect();
+        assert!(files.contains_key("photo_A_+0ev.png") && files.contains_key("photo_D65_+0ev.png") && files.contains_key("photos.json"), "{files:?}");
+        let out = tempfile::tempdir().unwrap();
+        let inputs = BTreeMap::from([("photograph".to_string(), Artifact { files, meta: Default::default() })]);
+        let mut ctx = StageContext::new(inputs, out.path().to_path_buf(), indicatif::ProgressBar::hidden());
+        nodes[1].stage.run(&mut ctx).unwrap();
+        let cam: crate::spectrum::Sensitivities = serde_json::from_slice(&std::fs::read(out.path().join("sensitivities.json")).unwrap()).unwrap();
+        assert_eq!(cam.channels[1].range(), (400.0, 720.0));
+        for c in ["red", "green", "blue"] {
+            let e = ctx.meta()[&format!("curve_rel_rmse_{c}")].as_f64().unwrap();
+            assert!(e < 0.15, "{c}: curve relRMSE {e}");
+        }
+        let csv = std::fs::read_to_string(out.path().join("curves.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 33);
+        let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
+        assert_eq!(fit["input_hashes"].as_array().unwrap().len(), 2);
+        for f in ["curves.svg", "patches.svg", "residuals.svg", "response.svg", "calibration.html"] {
+            assert!(out.path().join("report").join(f).is_file(), "{f}");
+        }
+    }
+
+    #[test]
+    fn plan_time_errors_point_at_the_manifest() {
+        let base = "version: 1\nspectra:\n  A: {cie: A}\ncalibrate:\n  chart: ohta\n  response: {given: srgb}\n  basis: {boxes: {n: 9}}\n";
+        let err = format!("{:#}", plan_yaml(&format!("{base}  photos: photograph\n")).err().unwrap());
+        assert!(err.contains("needs a `photograph:` section"), "{err}");
+        let err = format!("{:#}", plan_yaml(&format!("{base}  photos: {{files: [{{file: missing.png, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n")).err().unwrap());
+        assert!(err.contains("missing.png does not exist") && err.contains("line 8"), "{err}");
+        let err = format!("{:#}", plan_yaml(&format!("{base}  photos: {{files: [{{file: calibration.yaml, lamp: B, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n")).err().unwrap());
+        assert!(err.contains("no spectrum named \"B\""), "{err}");
+    }
+}

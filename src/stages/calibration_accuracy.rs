@@ -1,0 +1,285 @@
+//! The `calibration_accuracy` stage: every camera of a directory recovered in turn, left out
+//! of the prior it is tested against, × noise × basis × lamp set (physics notes §5.3
+//! protocol, [`crate::calibrate::accuracy`]). Writes `report/calibration_accuracy.{json,html,svg}`
+//! and every trial in `trials.json`.
+
+use std::fmt::Write as _;
+
+use anyhow::Context as _;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::Planner;
+use crate::calibrate::accuracy::{self, Errors, Trial, default_smoothness};
+use crate::calibrate::basis::{Basis, BasisKind};
+use crate::calibrate::cameras;
+use crate::calibrate::grid::Grid;
+use crate::calibrate::plots::{Series, Style, plot};
+use crate::spectrum::{Sensitivities, Spectrum};
+use crate::stage::{Stage, StageContext};
+
+/// Everything the study depends on, resolved at plan time.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AccuracyParams {
+    /// `(file name, camera)`.
+    pub cameras: Vec<(String, Sensitivities)>,
+    /// The chart.
+    pub reflectances: Vec<Spectrum>,
+    /// Noise levels.
+    pub noise: Vec<f64>,
+    /// Bases.
+    pub bases: Vec<BasisKind>,
+    /// Lamp sets `(names joined by +, spectra)`.
+    pub lamp_sets: Vec<(String, Vec<Spectrum>)>,
+    /// `(name, spectrum)` of the evaluation lamp.
+    pub evaluate: (String, Spectrum),
+    /// The solve grid.
+    pub grid: Grid,
+}
+
+/// One trial.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TrialRow {
+    /// Camera file.
+    pub camera: String,
+    /// Basis.
+    pub basis: String,
+    /// Lamp set.
+    pub lamps: String,
+    /// Noise σ.
+    pub noise: f64,
+    /// The errors.
+    pub errors: Errors,
+}
+
+/// One table row: the mean over cameras of one configuration.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SummaryRow {
+    /// Basis.
+    pub basis: String,
+    /// Lamp set.
+    pub lamps: String,
+    /// Noise σ (%).
+    pub noise_percent: f64,
+    /// Mean curve relRMSE (%), red.
+    pub curve_r: f64,
+    /// Green.
+    pub curve_g: f64,
+    /// Blue.
+    pub curve_b: f64,
+    /// Mean prediction error (%) under the evaluation lamp.
+    pub prediction: f64,
+    /// Mean ΔE00 after colour correction.
+    pub delta_e00: f64,
+    /// Cameras meeting both targets (≤ 10% per channel, ≤ 1.5% prediction).
+    pub meeting_targets: String,
+}
+
+/// The stage.
+pub struct CalibrationAccuracy {
+    /// Its parameters.
+    pub params: AccuracyParams,
+}
+
+fn basis_label(b: &BasisKind) -> String {
+    match b {
+        BasisKind::Boxes { n } => format!("{n} boxes"),
+        BasisKind::Gaussian { n } => format!("{n} gaussians"),
+        BasisKind::Fine { step_nm } => format!("fine {step_nm} nm + CV"),
+        BasisKind::Prior { components } => format!("prior mean+{components}"),
+    }
+}
+
+impl CalibrationAccuracy {
+    fn trials(&self) -> anyhow::Result<Vec<TrialRow>> {
+        let p = &self.params;
+        let per_camera: Vec<anyhow::Result<Vec<TrialRow>>> = (0..p.cameras.len())
+            .into_par_iter()
+            .map(|k| {
+                let (name, truth) = &p.cameras[k];
+                let training: Vec<Sensitivities> = p.cameras.iter().enumerate().filter(|&(i, _)| i != k).map(|(_, c)| c.1.clone()).collect();
+                let mut rows = Vec::new();
+                for kind in &p.bases {
+                    let basis = Basis::new(kind, &p.grid, &training)?;
+                    for (set, lamps) in &p.lamp_sets {
+                        for (n, &noise) in p.noise.iter().enumerate() {
+                            let trial = Trial { truth, lamps, reflectances: &p.reflectances, noise, seed: (k * 1000 + n) as u64 };
+                            let errors = accuracy::run(&trial, &p.grid, &basis, &default_smoothness(kind), &p.evaluate.1).with_context(|| format!("{name}, {}, {set}, noise {noise}", basis_label(kind)))?;
+                            rows.push(TrialRow { camera: name.clone(), basis: basis_label(kind), lamps: set.clone(), noise, errors });
+                        }
+                    }
+                }
+                Ok(rows)
+            })
+            .collect();
+        let mut all = Vec::new();
+        for r in per_camera {
+            all.extend(r?);
+        }
+        Ok(all)
+    }
+}
+
+/// Means over cameras, in the order bases × lamp sets × noise.
+fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
+    let mut keys: Vec<(String, String, f64)> = Vec::new();
+    for t in trials {
+        if !keys.iter().any(|k| k.0 == t.basis && k.1 == t.lamps && k.2 == t.noise) {
+            keys.push((t.basis.clone(), t.lamps.clone(), t.noise));
+        }
+    }
+    keys.into_iter()
+        .map(|(basis, lamps, noise)| {
+            let rows: Vec<&TrialRow> = trials.iter().filter(|t| t.basis == basis && t.lamps == lamps && t.noise == noise).collect();
+            let n = rows.len() as f64;
+            let mean = |f: &dyn Fn(&Errors) -> f64| 100.0 * rows.iter().map(|r| f(&r.errors)).sum::<f64>() / n;
+            let ok = rows.iter().filter(|r| r.errors.curve_rel_rmse.iter().all(|&e| e <= 0.10) && r.errors.prediction_rel <= 0.015).count();
+            SummaryRow {
+                curve_r: mean(&|e| e.curve_rel_rmse[0]),
+                curve_g: mean(&|e| e.curve_rel_rmse[1]),
+                curve_b: mean(&|e| e.curve_rel_rmse[2]),
+                prediction: mean(&|e| e.prediction_rel),
+                delta_e00: mean(&|e| e.delta_e00) / 100.0,
+                meeting_targets: format!("{ok}/{}", rows.len()),
+                basis,
+                lamps,
+                noise_percent: 100.0 * noise,
+            }
+        })
+        .collect()
+}
+
+fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
+    let mut h = format!(
+        "<table class=\"calibration-accuracy\">\n<caption>Leave-one-camera-out over {cameras} cameras: mean curve relRMSE (per-channel scale), prediction error and ΔE00 under {evaluate}; targets ≤ 10% per channel and ≤ 1.5%</caption>\n<tr><th>basis</th><th>lamps</th><th>noise %</th><th>curve R %</th><th>curve G %</th><th>curve B %</th><th>prediction %</th><th>ΔE00</th><th>meeting targets</th></tr>\n"
+    );
+    for r in rows {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{:.1}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td></tr>",
+            r.basis, r.lamps, r.noise_percent, r.curve_r, r.curve_g, r.curve_b, r.prediction, r.delta_e00, r.meeting_targets
+        );
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+impl Stage for CalibrationAccuracy {
+    fn kind(&self) -> &'static str {
+        "calibration_accuracy"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("study parameters serialise")
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
+        let trials = self.trials()?;
+        let rows = summarise(&trials);
+        ctx.write_json("trials.json", &trials)?;
+        let report = ctx.out_dir().join("report");
+        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        ctx.write_json("report/calibration_accuracy.json", &rows)?;
+        std::fs::write(report.join("calibration_accuracy.html"), html(&rows, &self.params.evaluate.0, self.params.cameras.len())).context("writing report/calibration_accuracy.html")?;
+        // Mean curve error (mean of channels) against noise: one line per basis and lamp set.
+        let mut series: Vec<Series> = Vec::new();
+        for r in &rows {
+            let label = format!("{}, {}", r.basis, r.lamps);
+            let i = series.iter().position(|s| s.label == label).unwrap_or_else(|| {
+                let set = self.params.lamp_sets.iter().position(|l| l.0 == r.lamps).unwrap_or(0);
+                let basis = self.params.bases.iter().position(|b| basis_label(b) == r.basis).unwrap_or(0);
+                series.push(Series { label, points: Vec::new(), style: if set == 0 { Style::Dashed } else { Style::Line }, colour: basis });
+                series.len() - 1
+            });
+            series[i].points.push((r.noise_percent, (r.curve_r + r.curve_g + r.curve_b) / 3.0));
+        }
+        plot(&report.join("calibration_accuracy.svg"), "Curve error against noise (mean over cameras and channels)", "noise σ (% of the largest value)", "curve relRMSE (%)", &series)?;
+        ctx.set_meta("trials", trials.len());
+        Ok(())
+    }
+}
+
+/// Plans the study if the manifest has a `calibration_accuracy:` section.
+pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
+    let Some(s) = &p.manifest.calibration_accuracy else { return Ok(()) };
+    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
+    let files = cameras::camera_files(&p.dir.join(&s.cameras.value)).with_context(|| format!("calibration_accuracy: cameras at {}", at(&s.cameras.referenced)))?;
+    let cameras = files.iter().map(|f| Ok((f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), cameras::read_camera(f)?))).collect::<anyhow::Result<Vec<_>>>()?;
+    anyhow::ensure!(cameras.len() >= 2, "calibration_accuracy: leave-one-out needs two cameras at least");
+    anyhow::ensure!(!s.noise.is_empty() && !s.bases.is_empty() && !s.lamp_sets.is_empty(), "calibration_accuracy: `noise`, `bases` and `lamp_sets` each need one entry at least");
+    anyhow::ensure!(s.noise.iter().all(|n| *n >= 0.0 && n.is_finite()), "calibration_accuracy: noise levels must be ≥ 0");
+    let [first, last, step] = s.wavelengths.as_ref().map_or([400.0, 720.0, 10.0], |w| w.value);
+    let grid = Grid::new(first, last, step).context("calibration_accuracy: wavelengths")?;
+    let mut lamp_sets = Vec::new();
+    for set in &s.lamp_sets {
+        anyhow::ensure!(!set.is_empty(), "calibration_accuracy: an empty lamp set");
+        let mut spectra = Vec::new();
+        for name in set {
+            let lamp = p.spectrum(&name.value).with_context(|| format!("calibration_accuracy: lamp at {}", at(&name.referenced)))?;
+            grid.check_covered(&lamp, &format!("calibration_accuracy: the lamp {:?}", name.value))?;
+            spectra.push(lamp);
+        }
+        lamp_sets.push((set.iter().map(|n| n.value.as_str()).collect::<Vec<_>>().join("+"), spectra));
+    }
+    let evaluate = (s.evaluate.value.clone(), p.spectrum(&s.evaluate.value).with_context(|| format!("calibration_accuracy: evaluate at {}", at(&s.evaluate.referenced)))?);
+    // Build each basis once here so that bad sizes fail at plan time.
+    for b in &s.bases {
+        Basis::new(b, &grid, &cameras.iter().skip(1).map(|c| c.1.clone()).collect::<Vec<_>>()).context("calibration_accuracy: bases")?;
+    }
+    let params = AccuracyParams {
+        cameras,
+        reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(),
+        noise: s.noise.clone(),
+        bases: s.bases.clone(),
+        lamp_sets,
+        evaluate,
+        grid,
+    };
+    p.add("calibration_accuracy", Box::new(CalibrationAccuracy { params }), vec![]);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan_yaml(yaml: &str) -> anyhow::Result<crate::dag::PlanBuilder> {
+        let manifest: crate::manifest::Manifest = serde_saphyr::from_str(yaml).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut builder = crate::dag::PlanBuilder::default();
+        crate::stages::plan(&manifest, &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments"), "study", &mut builder)?;
+        Ok(builder)
+    }
+
+    #[test]
+    fn the_experiment_plans_and_a_small_study_runs() {
+        let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration_accuracy.yaml")).unwrap();
+        let builder = plan_yaml(&yaml).unwrap();
+        let node = builder.nodes().iter().find(|n| n.stage.kind() == "calibration_accuracy").unwrap();
+        let mut params: AccuracyParams = serde_json::from_value(node.stage.params()).unwrap();
+        assert_eq!((params.cameras.len(), params.noise.len(), params.bases.len(), params.lamp_sets.len()), (40, 3, 4, 2));
+        // Run a small version: three cameras, two bases, one noise level.
+        params.cameras.truncate(3);
+        params.bases = vec![BasisKind::Boxes { n: 9 }, BasisKind::Prior { components: 1 }];
+        params.noise = vec![0.005];
+        let dir = tempfile::tempdir().unwrap();
+        let mut ctx = StageContext::new(Default::default(), dir.path().to_path_buf(), indicatif::ProgressBar::hidden());
+        CalibrationAccuracy { params }.run(&mut ctx).unwrap();
+        let rows: Vec<SummaryRow> = serde_json::from_slice(&std::fs::read(dir.path().join("report/calibration_accuracy.json")).unwrap()).unwrap();
+        assert_eq!(rows.len(), 2 * 2);
+        assert!(rows.iter().all(|r| r.curve_g > 0.0 && r.prediction > 0.0 && r.delta_e00 > 0.0 && r.meeting_targets.ends_with("/3")), "{rows:?}");
+        let html = std::fs::read_to_string(dir.path().join("report/calibration_accuracy.html")).unwrap();
+        assert_eq!(html.matches("<tr>").count(), 1 + 4);
+        assert!(std::fs::read_to_string(dir.path().join("report/calibration_accuracy.svg")).unwrap().contains("9 boxes, A+D65"));
+    }
+
+    #[test]
+    fn a_lamp_that_does_not_cover_the_grid_fails_at_plan_time() {
+        let yaml = "version: 1\nspectra:\n  narrow: {inline: {points: [[450, 1], [650, 1]], outside: zero}}\n  D65: {cie: D65}\ncalibration_accuracy:\n  cameras: ../data/cameras\n  noise: [0]\n  bases: [{boxes: {n: 9}}]\n  lamp_sets: [[narrow]]\n  evaluate: D65\n";
+        let err = format!("{:#}", plan_yaml(yaml).err().unwrap());
+        assert!(err.contains("tabulated over 450–650 nm"), "{err}");
+    }
+}

@@ -1,0 +1,136 @@
+//! The `photograph` stage: synthetic photographs of the chart through a known camera, one
+//! per lamp and bracket stop, written as ordinary image files with `photos.json` listing
+//! what a photographer would know (file, lamp name, relative exposure, chart corners) and
+//! nothing of the camera.
+
+use anyhow::Context as _;
+use serde::{Deserialize, Serialize};
+
+use super::Planner;
+use crate::calibrate::photo::Format;
+use crate::calibrate::response::ResponseCurve;
+use crate::calibrate::synth::{self, Layout, Sensor};
+use crate::manifest::calibrate::ResponseSpec;
+use crate::spectrum::{Sensitivities, Spectrum};
+use crate::stage::{Stage, StageContext};
+
+/// Everything the photographs depend on, resolved at plan time.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PhotographParams {
+    /// The true camera.
+    pub camera: Sensitivities,
+    /// `(name, spectrum)` of each lamp.
+    pub lamps: Vec<(String, Spectrum)>,
+    /// The chart's reflectances.
+    pub reflectances: Vec<Spectrum>,
+    /// Brightest patch value at 0 EV, fraction of clipping.
+    pub white_level: f64,
+    /// Exposure offsets (stops).
+    pub bracket_ev: Vec<f64>,
+    /// Noise and response.
+    pub sensor: Sensor,
+    /// File format.
+    pub format: Format,
+    /// Image size and chart corners.
+    pub layout: Layout,
+}
+
+/// One photograph as the calibration sees it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhotoRecord {
+    /// Output file name.
+    pub file: String,
+    /// The lamp's name.
+    pub lamp: String,
+    /// Relative exposure.
+    pub exposure: f64,
+    /// The patch grid's corners (pixels).
+    pub corners: [[f64; 2]; 4],
+}
+
+/// The stage.
+pub struct Photograph {
+    /// Its parameters.
+    pub params: PhotographParams,
+}
+
+/// A response curve from its manifest form.
+pub fn response_curve(spec: &ResponseSpec) -> ResponseCurve {
+    match spec {
+        ResponseSpec::Linear => ResponseCurve::Linear { black: 0.0, saturation: 1.0 },
+        ResponseSpec::LinearRaw { black, saturation } => ResponseCurve::Linear { black: *black, saturation: *saturation },
+        ResponseSpec::Srgb => ResponseCurve::Srgb,
+        ResponseSpec::Gamma { gamma } => ResponseCurve::Gamma { gamma: *gamma },
+        ResponseSpec::SCurve { gamma, contrast } => ResponseCurve::SCurve { gamma: *gamma, contrast: *contrast },
+    }
+}
+
+/// The default placement: the patch grid over most of the image, slightly in perspective.
+pub fn default_corners(width: usize, height: usize) -> [[f64; 2]; 4] {
+    let (w, h) = (width as f64, height as f64);
+    [[0.08 * w, 0.10 * h], [0.93 * w, 0.07 * h], [0.92 * w, 0.92 * h], [0.07 * w, 0.90 * h]]
+}
+
+impl Stage for Photograph {
+    fn kind(&self) -> &'static str {
+        "photograph"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("photograph parameters serialise")
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
+        let p = &self.params;
+        let mut records = Vec::new();
+        for (name, lamp) in &p.lamps {
+            let t0 = synth::exposure_for(&p.camera, lamp, &p.reflectances, p.white_level).with_context(|| format!("lamp {name}"))?;
+            for &ev in &p.bracket_ev {
+                let t = t0 * 2f64.powf(ev);
+                let sensor = Sensor { seed: p.sensor.seed.wrapping_add(records.len() as u64), ..p.sensor.clone() };
+                let photo = synth::photograph(&p.camera, lamp, &p.reflectances, t, &p.layout, &sensor)?;
+                let file = format!("photo_{name}_{ev:+}ev.{}", p.format.extension());
+                photo.write(&ctx.out_dir().join(&file), p.format)?;
+                records.push(PhotoRecord { file, lamp: name.clone(), exposure: t, corners: p.layout.corners });
+            }
+        }
+        ctx.set_meta("photos", records.len());
+        ctx.write_json("photos.json", &records)
+    }
+}
+
+/// Plans the stage if the manifest has a `photograph:` section.
+pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
+    let Some(s) = &p.manifest.photograph else { return Ok(()) };
+    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
+    let camera_path = p.dir.join(&s.camera.value);
+    let camera = crate::calibrate::cameras::read_camera(&camera_path).with_context(|| format!("photograph: camera at {}", at(&s.camera.referenced)))?;
+    anyhow::ensure!(!s.lamps.is_empty(), "photograph: `lamps` needs one lamp at least");
+    let mut lamps = Vec::new();
+    for name in &s.lamps {
+        let spectrum = p.spectrum(&name.value).with_context(|| format!("photograph: lamp at {}", at(&name.referenced)))?;
+        lamps.push((name.value.clone(), spectrum));
+    }
+    anyhow::ensure!(s.white_level > 0.0 && s.white_level.is_finite(), "photograph: `white_level` must be positive, got {}", s.white_level);
+    anyhow::ensure!(!s.bracket_ev.is_empty(), "photograph: `bracket_ev` needs one value at least (0 for a single photograph)");
+    let [width, height] = s.size;
+    anyhow::ensure!(width >= 60 && height >= 40, "photograph: `size` {width} × {height} is too small to hold a readable chart; use 240 × 160 or more");
+    let response = response_curve(&s.response);
+    response.validate().context("photograph: response")?;
+    let params = PhotographParams {
+        camera,
+        lamps,
+        reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(),
+        white_level: s.white_level,
+        bracket_ev: s.bracket_ev.clone(),
+        sensor: Sensor { shot_noise: s.noise.shot, read_noise: s.noise.read, response, seed: s.seed },
+        format: s.format,
+        layout: Layout { width, height, corners: default_corners(width, height) },
+    };
+    p.add("photograph", Box::new(Photograph { params }), vec![]);
+    Ok(())
+}
