@@ -270,12 +270,13 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use std::collections::BTreeMap;
 
     use crate::stage::{Artifact, StageContext};
 
-    fn plan_yaml(yaml: &str) -> anyhow::Result<crate::dag::PlanBuilder> {
+    /// Plans `yaml` as if it were a manifest in `experiments/`.
+    pub(crate) fn plan_yaml(yaml: &str) -> anyhow::Result<crate::dag::PlanBuilder> {
         let manifest: crate::manifest::Manifest = serde_saphyr::from_str(yaml).map_err(|e| anyhow::anyhow!("{e}"))?;
         let mut builder = crate::dag::PlanBuilder::default();
         crate::stages::plan(&manifest, &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments"), "cal", &mut builder)?;

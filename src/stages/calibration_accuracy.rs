@@ -246,13 +246,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn plan_yaml(yaml: &str) -> anyhow::Result<crate::dag::PlanBuilder> {
-        let manifest: crate::manifest::Manifest = serde_saphyr::from_str(yaml).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let mut builder = crate::dag::PlanBuilder::default();
-        crate::stages::plan(&manifest, &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments"), "study", &mut builder)?;
-        Ok(builder)
-    }
+    use crate::stages::calibrate::tests::plan_yaml;
 
     #[test]
     fn the_experiment_plans_and_a_small_study_runs() {
