@@ -226,13 +226,17 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let [first, last, step] = s.wavelengths.as_ref().map_or([400.0, 720.0, 10.0], |w| w.value);
     let grid = Grid::new(first, last, step).with_context(|| format!("calibrate: wavelengths{}", s.wavelengths.as_ref().map(|w| format!(" at {}", at(&w.referenced))).unwrap_or_default()))?;
     let (kind, training) = basis(&s.basis, p.dir)?;
+    // Bad basis sizes fail here, at plan time, not after the photographs are read.
+    crate::calibrate::basis::Basis::new(&kind, &grid, &training).context("calibrate: basis")?;
     let response = match &s.response {
         ResponseModeSpec::Given(r) => ResponseMode::Given(response_curve(r)),
         ResponseModeSpec::Greys { order, per_channel } => ResponseMode::Greys { order: *order, per_channel: *per_channel },
         ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
     };
-    if let ResponseMode::Given(curve) = &response {
-        curve.validate().context("calibrate: response")?;
+    match &response {
+        ResponseMode::Given(curve) => curve.validate().context("calibrate: response")?,
+        ResponseMode::Greys { order, .. } => anyhow::ensure!((1..=5).contains(order), "calibrate: response: `greys: {{order: {order}}}` must be 1 … 5 (six grey patches)"),
+        ResponseMode::Bracket { smoothness } => anyhow::ensure!(*smoothness >= 0.0 && smoothness.is_finite(), "calibrate: response: bracket smoothness must be ≥ 0"),
     }
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
     let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(), training };
@@ -325,5 +329,8 @@ pub(crate) mod tests {
         assert!(err.contains("missing.png does not exist") && err.contains("line 8"), "{err}");
         let err = format!("{:#}", plan_yaml(&format!("{base}  photos: {{files: [{{file: calibration.yaml, lamp: B, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n")).err().unwrap());
         assert!(err.contains("no spectrum named \"B\""), "{err}");
+        let bad = base.replace("{given: srgb}", "{greys: {order: 9}}").replace("{boxes: {n: 9}}", "{boxes: {n: 90}}");
+        let err = format!("{:#}", plan_yaml(&format!("{bad}  photos: {{files: [{{file: calibration.yaml, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n")).err().unwrap());
+        assert!(err.contains("boxes: {n: 90}"), "{err}");
     }
 }
