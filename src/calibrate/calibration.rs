@@ -307,6 +307,26 @@ mod tests {
     }
 
     #[test]
+    fn a_linear_exr_and_an_8_bit_bracket_calibrate_through_real_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let linear = ResponseCurve::Linear { black: 0.0, saturation: 1.0 };
+        let exr = shoot(dir.path(), "lin", "A", 0.85, linear.clone(), Format::Exr);
+        let cal = calibrate(&[exr], &settings(ResponseMode::Given(linear))).unwrap();
+        assert!(cal.photos[0].flags.iter().flatten().all(|f| *f != Flag::Clipped));
+        // A ±2 EV bracket of 8-bit PNGs through an S-curve: Debevec–Malik on the patches.
+        let truth = ResponseCurve::SCurve { gamma: 2.2, contrast: 0.4 };
+        let mut shots = Vec::new();
+        for (k, ev) in [-2.0f64, -1.0, 0.0, 1.0, 2.0].iter().enumerate() {
+            let mut p = shoot(dir.path(), &format!("b{k}"), "D65", 0.5 * 2f64.powf(*ev), truth.clone(), Format::Png8);
+            p.exposure = 2f64.powf(*ev);
+            shots.push(p);
+        }
+        let cal = calibrate(&shots, &settings(ResponseMode::Bracket { smoothness: 20.0 })).unwrap();
+        let rms = cal.response[1].rms_difference(&truth);
+        assert!(rms < 0.02, "bracket response RMS {rms}");
+    }
+
+    #[test]
     fn clipped_patches_are_flagged_and_left_out() {
         let dir = tempfile::tempdir().unwrap();
         // Over-exposed: the brightest patch at 1.6× clipping.
