@@ -21,7 +21,9 @@ pub struct GreyGroup {
 /// scale k_g. With Σ c_n = 1 (the largest code is the clipping signal) the problem is linear
 /// in (c, k):
 ///
-///     min Σ_g Σ_p ((Σ_n c_n v_gp^n − k_g r_gp) / (k₀_g r_gp))²,   Σ c_n = 1,   dx/dv ≥ 0,
+/// ```text
+/// min Σ_g Σ_p ((Σ_n c_n v_gp^n − k_g r_gp) / (k₀_g r_gp))²,   Σ c_n = 1,   dx/dv ≥ 0,
+/// ```
 ///
 /// a relative error (k₀ is a first guess of k, so dark greys count as much as light ones),
 /// solved as a quadratic program; monotonicity is imposed at 51 code values. With six greys,
@@ -92,7 +94,9 @@ pub struct BracketShot {
 /// Debevec–Malik: with Z_ij the code (quantised to `levels` bins) of point i in shot j and
 /// g = ln f⁻¹, minimises
 ///
-///     Σ_ij {w(Z_ij)[g(Z_ij) − ln E_i − ln Δt_j]}² + λ Σ_z [w(z) g″(z)]²,
+/// ```text
+/// Σ_ij {w(Z_ij)[g(Z_ij) − ln E_i − ln Δt_j]}² + λ Σ_z [w(z) g″(z)]²,
+/// ```
 ///
 /// with the hat weight w(z) = z − Z_min below the middle and Z_max − z above (zero at 0 and at
 /// clipping), g(middle) = 0, by least squares (SVD). The result is normalised to x(1) = 1.

@@ -2,13 +2,17 @@
 //!
 //! For patch p photographed under lamp E with relative exposure t, channel c measures
 //!
-//!     ρ_pc = t Σ_λ w_λ R_p(λ) E(λ) r_c(λ) = (G r_c)_p,     r_c = F b_c,
+//! ```text
+//! ρ_pc = t Σ_λ w_λ R_p(λ) E(λ) r_c(λ) = (G r_c)_p,     r_c = F b_c,
+//! ```
 //!
 //! with trapezoid weights w_λ. Per channel we solve the non-negative, Tikhonov-regularised
 //! least-squares problem (Finlayson, Hordley & Hubel 1998, "Recovering device sensitivities
 //! with quadratic programming")
 //!
-//!     min_b ‖G F b − ρ‖² + μ ‖L b‖²   subject to  F b ≥ 0,
+//! ```text
+//! min_b ‖G F b − ρ‖² + μ ‖L b‖²   subject to  F b ≥ 0,
+//! ```
 //!
 //! where L = D₂ F (D₂ the second difference on the grid; smoothness) or the basis's own
 //! penalty (the prior's Gaussian weight prior), by quadratic programming (Clarabel). The

@@ -1,9 +1,11 @@
 //! Synthetic photographs of a chart through a known camera (physics notes §1.6):
 //!
-//!     x_c = t ∫ E(λ) R_p(λ) r_c(λ) dλ          (signal, 1 = clipping)
-//!     x̃_c = x_c + n,  n ~ N(0, a x_c + b²)      (Poisson–Gaussian sensor noise, in the
-//!                                                normal approximation of Foi et al. 2008)
-//!     v_c = f(clamp(x̃_c, 0, 1))                 (response curve), quantised when written.
+//! ```text
+//! x_c = t ∫ E(λ) R_p(λ) r_c(λ) dλ          (signal, 1 = clipping)
+//! x̃_c = x_c + n,  n ~ N(0, a x_c + b²)      (Poisson–Gaussian sensor noise, in the
+//!                                            normal approximation of Foi et al. 2008)
+//! v_c = f(clamp(x̃_c, 0, 1))                 (response curve), quantised when written.
+//! ```
 //!
 //! The integral is exact for the piecewise-linear tables ([`integrate_product`]).
 
