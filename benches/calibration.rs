@@ -14,11 +14,11 @@ use photomatch::calibrate::grid::Grid;
 use photomatch::calibrate::response::ResponseCurve;
 use photomatch::calibrate::response_fit::{GreyGroup, fit_polynomial};
 use photomatch::calibrate::synth::{self, Layout, Sensor};
-use photomatch::spectrum::{ChartSet, Spectrum, cie};
+use photomatch::spectrum::{ChartSet, Sensitivities, Spectrum, cie};
 
 fn fits(c: &mut Criterion) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/cameras");
-    let all: Vec<_> = cameras::camera_files(&dir).unwrap().iter().map(|f| cameras::read_camera(f).unwrap()).collect();
+    let all: Vec<_> = cameras::camera_files(&dir).unwrap().iter().map(|f| Sensitivities::read_csv(f).unwrap()).collect();
     let grid = Grid::new(400.0, 720.0, 10.0).unwrap();
     let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();
     let lamps = [cie::illuminant("A").unwrap(), cie::illuminant("D65").unwrap()];

@@ -43,7 +43,7 @@ fn render(p: &RenderParams, spectral: &SpectralSpec, spp: u32, seed: u32) -> (Fi
     let camera = build_camera(p).expect("camera");
     let t = Transport { max_depth: p.render.max_depth, rr_depth: p.render.rr_depth, strategy: p.render.strategy };
     let start = Instant::now();
-    let (film, c) = render_image(&scene, &camera, representation(spectral).expect("repr"), sensor::responses(&p.sensitivities, p.render.observer), Sampling { spp, seed }, t, &|_| {})
+    let (film, c) = render_image(&scene, &camera, representation(spectral).expect("repr"), sensor::responses(p.sensitivities.as_ref().expect("the Cornell camera is a CSV"), p.render.observer), Sampling { spp, seed }, t, &|_| {})
         .expect("render");
     (film, c, start.elapsed().as_secs_f64())
 }

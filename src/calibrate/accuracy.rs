@@ -167,7 +167,7 @@ mod tests {
     #[test]
     fn leave_one_out_prior_meets_the_targets_on_average_over_a_subset() {
         let files = cameras::camera_files(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras"))).unwrap();
-        let all: Vec<Sensitivities> = files.iter().map(|f| cameras::read_camera(f).unwrap()).collect();
+        let all: Vec<Sensitivities> = files.iter().map(|f| Sensitivities::read_csv(f).unwrap()).collect();
         let grid = Grid::new(400.0, 720.0, 10.0).unwrap();
         let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();
         let lamps = [cie::illuminant("A").unwrap(), cie::illuminant("D65").unwrap()];

@@ -6,16 +6,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 
-use crate::spectrum::csv::CsvTable;
-use crate::spectrum::{Outside, Sensitivities};
-
-/// Reads one camera: columns `r`, `g`, `b`, zero outside the table.
-pub fn read_camera(path: &Path) -> anyhow::Result<Sensitivities> {
-    let table = CsvTable::read(path)?;
-    let channel = |name: &str| table.spectrum(name, Outside::Zero);
-    Ok(Sensitivities { channels: [channel("r")?, channel("g")?, channel("b")?] })
-}
-
 /// The camera CSV files in `dir` (every `*.csv` except `INDEX.csv`), sorted by name.
 pub fn camera_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -31,13 +21,14 @@ pub fn camera_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spectrum::Sensitivities;
 
     #[test]
     fn reads_every_shipped_camera() {
         let files = camera_files(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras"))).unwrap();
         assert_eq!(files.len(), 40);
         for f in &files {
-            let cam = read_camera(f).unwrap();
+            let cam = Sensitivities::read_csv(f).unwrap();
             assert_eq!(cam.channels[1].range(), (380.0, 780.0), "{}", f.display());
             assert!(cam.channels.iter().all(|c| c.max_value() > 0.0));
         }
@@ -48,7 +39,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("cam.csv");
         std::fs::write(&path, "wavelength_nm,red,green,blue\n400,1,1,1\n410,1,1,1\n").unwrap();
-        let err = read_camera(&path).unwrap_err().to_string();
+        let err = Sensitivities::read_csv(&path).unwrap_err().to_string();
         assert!(err.contains("cam.csv") && err.contains("`r`"), "{err}");
     }
 }

@@ -2,7 +2,6 @@
 
 use std::path::Path;
 
-use super::cameras;
 use super::grid::Grid;
 use crate::spectrum::{ChartSet, Sensitivities, cie};
 
@@ -18,5 +17,5 @@ pub fn lamp(name: &str, grid: &Grid) -> Vec<f64> {
 
 /// Camera `file` of `data/cameras/`.
 pub fn camera(file: &str) -> Sensitivities {
-    cameras::read_camera(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras")).join(file)).unwrap()
+    Sensitivities::read_csv(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras")).join(file)).unwrap()
 }

@@ -2,10 +2,11 @@
 //!
 //! ```yaml
 //! camera: {csv: {file: ../data/cameras/rawtoaces_nikon_d810.csv}}   # columns r, g, b
+//! camera: {from: calibrate}    # the curves this experiment's `calibrate:` stage fits
 //! ```
 //!
-//! The calibrate stage adds a second variant (`camera: {from: calibrate}`), read from its
-//! artifact's `sensitivities.json`; the enum is externally tagged so that stays additive.
+//! `from: calibrate` makes the render depend on the calibrate stage and read its artifact's
+//! `sensitivities.json`, so a recalibration reruns every render that uses it.
 
 use serde::{Deserialize, Serialize};
 use serde_saphyr::Spanned;
@@ -19,4 +20,6 @@ pub enum CameraSection {
         /// Path relative to the manifest.
         file: Spanned<String>,
     },
+    /// The output of a stage of this experiment; only `calibrate` produces a camera.
+    From(Spanned<String>),
 }

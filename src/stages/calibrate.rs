@@ -212,7 +212,7 @@ fn basis(spec: &BasisSpec, dir: &std::path::Path) -> anyhow::Result<(BasisKind, 
             let at = format!("line {}, column {}", folder.referenced.line(), folder.referenced.column());
             let files = cameras::camera_files(&dir.join(&folder.value)).with_context(|| format!("calibrate: basis prior cameras at {at}"))?;
             let kept: Vec<_> = files.iter().filter(|f| !f.file_name().is_some_and(|n| exclude.iter().any(|e| n.to_string_lossy() == *e))).collect();
-            let training = kept.iter().map(|f| cameras::read_camera(f)).collect::<anyhow::Result<Vec<_>>>()?;
+            let training = kept.iter().map(|f| Sensitivities::read_csv(f)).collect::<anyhow::Result<Vec<_>>>()?;
             (BasisKind::Prior { components: *components }, training)
         }
     })
@@ -241,7 +241,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
     let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(), training };
     let reference = match &s.reference_camera {
-        Some(f) => Some(cameras::read_camera(&p.dir.join(&f.value)).with_context(|| format!("calibrate: reference_camera at {}", at(&f.referenced)))?),
+        Some(f) => Some(Sensitivities::read_csv(&p.dir.join(&f.value)).with_context(|| format!("calibrate: reference_camera at {}", at(&f.referenced)))?),
         None => None,
     };
     let (files, lamps, deps) = match &s.photos {

@@ -208,7 +208,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &p.manifest.calibration_accuracy else { return Ok(()) };
     let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
     let files = cameras::camera_files(&p.dir.join(&s.cameras.value)).with_context(|| format!("calibration_accuracy: cameras at {}", at(&s.cameras.referenced)))?;
-    let cameras = files.iter().map(|f| Ok((f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), cameras::read_camera(f)?))).collect::<anyhow::Result<Vec<_>>>()?;
+    let cameras = files.iter().map(|f| Ok((f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), Sensitivities::read_csv(f)?))).collect::<anyhow::Result<Vec<_>>>()?;
     anyhow::ensure!(cameras.len() >= 2, "calibration_accuracy: leave-one-out needs two cameras at least");
     anyhow::ensure!(!s.noise.is_empty() && !s.bases.is_empty() && !s.lamp_sets.is_empty(), "calibration_accuracy: `noise`, `bases` and `lamp_sets` each need one entry at least");
     anyhow::ensure!(s.noise.iter().all(|n| *n >= 0.0 && n.is_finite()), "calibration_accuracy: noise levels must be ≥ 0");

@@ -108,7 +108,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &p.manifest.photograph else { return Ok(()) };
     let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
     let camera_path = p.dir.join(&s.camera.value);
-    let camera = crate::calibrate::cameras::read_camera(&camera_path).with_context(|| format!("photograph: camera at {}", at(&s.camera.referenced)))?;
+    let camera = crate::spectrum::Sensitivities::read_csv(&camera_path).with_context(|| format!("photograph: camera at {}", at(&s.camera.referenced)))?;
     anyhow::ensure!(!s.lamps.is_empty(), "photograph: `lamps` needs one lamp at least");
     let mut lamps = Vec::new();
     for name in &s.lamps {

@@ -28,9 +28,8 @@ use crate::render::shape::Shape;
 use crate::render::spectral::Representation;
 use crate::render::sphere::Sphere;
 use crate::render::triangle::Triangle;
-use crate::spectrum::csv::CsvTable;
 use crate::spectrum::xyz::emissive_xyz;
-use crate::spectrum::{BoxBins, Outside, Sensitivities, Spectrum};
+use crate::spectrum::{BoxBins, Sensitivities, Spectrum};
 use crate::stage::{Stage, StageContext};
 
 /// An object with its spectra resolved.
@@ -72,8 +71,8 @@ pub struct RenderParams {
     pub objects: Vec<ObjectParams>,
     /// Camera pose and optics.
     pub view: ViewSpec,
-    /// The camera's sensitivities.
-    pub sensitivities: Sensitivities,
+    /// The camera's sensitivities, or `None` to read them from the [`CAMERA_INPUT`] stage.
+    pub sensitivities: Option<Sensitivities>,
     /// Sampling and transport.
     pub render: RenderSection,
 }
@@ -110,12 +109,20 @@ fn at<T>(p: &Planner, s: &serde_saphyr::Spanned<T>) -> String {
     format!("{}.yaml:{}:{}", p.experiment, s.referenced.line(), s.referenced.column())
 }
 
+/// The role under which the render reads a calibrated camera (`camera: {from: calibrate}`).
+pub const CAMERA_INPUT: &str = "camera";
+
 /// Plans the render stage when the manifest has `scene:` and `render:`.
 pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let (Some(scene), Some(render)) = (&p.manifest.scene, &p.manifest.render) else { return Ok(()) };
     let camera = p.manifest.camera.as_ref().context("`render:` needs a `camera:` section giving the sensitivities (e.g. `camera: {csv: {file: ../data/cameras/NAME.csv}}`)")?;
-    let sensitivities = match camera {
-        CameraSection::Csv { file } => read_sensitivities(&p.dir.join(&file.value)).with_context(|| format!("{}: camera sensitivities", at(p, file)))?,
+    let (sensitivities, deps) = match camera {
+        CameraSection::Csv { file } => (Some(Sensitivities::read_csv(&p.dir.join(&file.value)).with_context(|| format!("{}: camera sensitivities", at(p, file)))?), Vec::new()),
+        CameraSection::From(stage) => {
+            anyhow::ensure!(stage.value == "calibrate", "{}: `camera: {{from: {}}}`: only `calibrate` produces a camera", at(p, stage), stage.value);
+            let calibrate = *p.planned.get("calibrate").with_context(|| format!("{}: `camera: {{from: calibrate}}` needs a `calibrate:` section in this manifest", at(p, stage)))?;
+            (None, vec![(CAMERA_INPUT, calibrate)])
+        }
     };
     let mut materials = BTreeMap::new();
     for (name, m) in &scene.materials {
@@ -156,15 +163,8 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     build_camera(&params)?;
     representation(&params.render.spectral)?;
     let stage = RenderStage { params, dir: p.dir.to_path_buf() };
-    p.add("render", Box::new(stage), Vec::new());
+    p.add("render", Box::new(stage), deps);
     Ok(())
-}
-
-/// Reads `wavelength_nm,r,g,b` sensitivities (zero outside the table).
-pub fn read_sensitivities(path: &Path) -> anyhow::Result<Sensitivities> {
-    let t = CsvTable::read(path)?;
-    let ch = |c: &str| t.spectrum(c, Outside::Zero);
-    Ok(Sensitivities { channels: [ch("r")?, ch("g")?, ch("b")?] })
 }
 
 /// The spectral representation a section asks for.
@@ -315,6 +315,10 @@ impl Stage for RenderStage {
         let scene = build_scene(p, &self.dir)?;
         let camera = build_camera(p)?;
         let repr = representation(&p.render.spectral)?;
+        let sensitivities = match &p.sensitivities {
+            Some(s) => s.clone(),
+            None => ctx.input(CAMERA_INPUT)?.read_json::<Sensitivities>("sensitivities.json")?,
+        };
         let [w, h] = p.render.resolution;
         let bar = ctx.progress().clone();
         bar.set_length(u64::from(w) * u64::from(h));
@@ -324,7 +328,7 @@ impl Stage for RenderStage {
             &scene,
             &camera,
             repr,
-            sensor::responses(&p.sensitivities, p.render.observer),
+            sensor::responses(&sensitivities, p.render.observer),
             Sampling { spp: p.render.spp.max(1), seed: p.render.seed },
             transport,
             &|n| bar.inc(n),
@@ -352,6 +356,11 @@ impl Stage for RenderStage {
         ctx.set_meta("rays", counters.rays);
         ctx.set_meta("invalid_samples", counters.invalid);
         ctx.set_meta("mean_luminance_cd_m2", mean_luminance);
+        // The image's mean raw camera signal per channel (before exposure): the numbers a
+        // calibrated camera must reproduce, up to one overall scale.
+        for (c, name) in ["mean_camera_r", "mean_camera_g", "mean_camera_b"].into_iter().enumerate() {
+            ctx.set_meta(name, film.mean.iter().map(|m| m[c]).sum::<f64>() / film.mean.len() as f64);
+        }
         Ok(())
     }
 }
@@ -359,6 +368,8 @@ impl Stage for RenderStage {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::spectrum::Outside;
+    use crate::spectrum::csv::CsvTable;
     use crate::manifest::render::SpectralSpec;
     use crate::manifest::scene::Units;
     use crate::render::film::Film;
@@ -398,7 +409,7 @@ pub(crate) mod tests {
                 film_mm: Some(25.0),
                 lens: None,
             },
-            sensitivities: read_sensitivities(&Path::new(DATA).join("cameras/rawtoaces_nikon_d810.csv")).unwrap(),
+            sensitivities: Some(Sensitivities::read_csv(&Path::new(DATA).join("cameras/rawtoaces_nikon_d810.csv")).unwrap()),
             render: RenderSection {
                 resolution: [resolution, resolution],
                 spp,
@@ -418,7 +429,7 @@ pub(crate) mod tests {
         let camera = build_camera(p).unwrap();
         let t = Transport { max_depth: p.render.max_depth, rr_depth: p.render.rr_depth, strategy: p.render.strategy };
         let s = Sampling { spp: p.render.spp, seed: p.render.seed };
-        render_image(&scene, &camera, representation(&p.render.spectral).unwrap(), sensor::responses(&p.sensitivities, p.render.observer), s, t, &|_| {}).unwrap()
+        render_image(&scene, &camera, representation(&p.render.spectral).unwrap(), sensor::responses(p.sensitivities.as_ref().unwrap(), p.render.observer), s, t, &|_| {}).unwrap()
     }
 
     fn bins16() -> SpectralSpec {
