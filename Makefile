@@ -13,7 +13,7 @@ run: build
 
 ## Runs every test: unit, integration, end-to-end (builds the examples the tests drive).
 test:
-	$(CARGO) test --locked
+	$(CARGO) test --locked --no-fail-fast
 
 ## Benchmarks; prints a table (the pipeline benchmark times whole processes).
 bench:
