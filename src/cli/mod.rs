@@ -156,7 +156,10 @@ fn load_and_plan(files: &[PathBuf]) -> Option<Planned> {
         match photomatch::stages::plan_experiment(e, &mut builder) {
             Ok(id) => reports.push(id),
             Err(err) => {
-                eprintln!("{}: error: {err:#}", e.source.file.display());
+                match err.downcast_ref::<photomatch::stages::LocatedError>() {
+                    Some(at) => eprintln!("{}", e.source.at_location(&at.location, &at.message)),
+                    None => eprintln!("{}: error: {err:#}", e.source.file.display()),
+                }
                 errors += 1;
             }
         }

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
 
-use super::Planner;
+use super::{Planner, error_at, located};
 use super::photograph::{PhotoRecord, response_curve};
 use crate::calibrate::accuracy::{default_smoothness, scaled_rel_error};
 use crate::calibrate::basis::BasisKind;
@@ -209,8 +209,7 @@ fn basis(spec: &BasisSpec, dir: &std::path::Path) -> anyhow::Result<(BasisKind, 
         BasisSpec::Gaussian { n } => (BasisKind::Gaussian { n: *n }, Vec::new()),
         BasisSpec::Fine { step_nm } => (BasisKind::Fine { step_nm: *step_nm }, Vec::new()),
         BasisSpec::Prior { components, cameras: folder, exclude } => {
-            let at = format!("line {}, column {}", folder.referenced.line(), folder.referenced.column());
-            let files = cameras::camera_files(&dir.join(&folder.value)).with_context(|| format!("calibrate: basis prior cameras at {at}"))?;
+            let files = cameras::camera_files(&dir.join(&folder.value)).map_err(located(folder, "calibrate: basis prior cameras"))?;
             let kept: Vec<_> = files.iter().filter(|f| !f.file_name().is_some_and(|n| exclude.iter().any(|e| n.to_string_lossy() == *e))).collect();
             let training = kept.iter().map(|f| Sensitivities::read_csv(f)).collect::<anyhow::Result<Vec<_>>>()?;
             (BasisKind::Prior { components: *components }, training)
@@ -222,9 +221,11 @@ fn basis(spec: &BasisSpec, dir: &std::path::Path) -> anyhow::Result<(BasisKind, 
 /// depends on the `photograph` stage, whose lamps it takes by name.
 pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &p.manifest.calibrate else { return Ok(()) };
-    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
     let [first, last, step] = s.wavelengths.as_ref().map_or([400.0, 720.0, 10.0], |w| w.value);
-    let grid = Grid::new(first, last, step).with_context(|| format!("calibrate: wavelengths{}", s.wavelengths.as_ref().map(|w| format!(" at {}", at(&w.referenced))).unwrap_or_default()))?;
+    let grid = Grid::new(first, last, step).map_err(|e| match &s.wavelengths {
+        Some(w) => located(w, "calibrate: wavelengths")(e),
+        None => e.context("calibrate: the default wavelengths"),
+    })?;
     let (kind, training) = basis(&s.basis, p.dir)?;
     // Bad basis sizes fail here, at plan time, not after the photographs are read.
     crate::calibrate::basis::Basis::new(&kind, &grid, &training).context("calibrate: basis")?;
@@ -241,7 +242,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
     let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(), training };
     let reference = match &s.reference_camera {
-        Some(f) => Some(Sensitivities::read_csv(&p.dir.join(&f.value)).with_context(|| format!("calibrate: reference_camera at {}", at(&f.referenced)))?),
+        Some(f) => Some(Sensitivities::read_csv(&p.dir.join(&f.value)).map_err(located(f, "calibrate: reference_camera"))?),
         None => None,
     };
     let (files, lamps, deps) = match &s.photos {
@@ -249,9 +250,11 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
             anyhow::ensure!(!list.is_empty(), "calibrate: `photos: {{files: [...]}}` lists no photograph");
             let mut files = Vec::new();
             for f in list {
-                let lamp = p.spectrum(&f.lamp.value).with_context(|| format!("calibrate: lamp at {}", at(&f.lamp.referenced)))?;
+                let lamp = p.spectrum(&f.lamp.value).map_err(located(&f.lamp, "calibrate: lamp"))?;
                 let path = p.dir.join(&f.file.value);
-                anyhow::ensure!(path.is_file(), "calibrate: photo at {}: {} does not exist (paths are relative to the manifest)", at(&f.file.referenced), path.display());
+                if !path.is_file() {
+                    return Err(error_at(f.file.referenced, format!("calibrate: photo {} does not exist (paths are relative to the manifest)", path.display())));
+                }
                 files.push(PhotoInput { path, lamp, exposure: f.exposure, corners: f.corners.value });
             }
             (files, Vec::new(), Vec::new())
@@ -325,8 +328,8 @@ pub(crate) mod tests {
         let base = "version: 1\nspectra:\n  A: {cie: A}\ncalibrate:\n  chart: ohta\n  response: {given: srgb}\n  basis: {boxes: {n: 9}}\n";
         let err = format!("{:#}", plan_yaml(&format!("{base}  photos: photograph\n")).err().unwrap());
         assert!(err.contains("needs a `photograph:` section"), "{err}");
-        let err = format!("{:#}", plan_yaml(&format!("{base}  photos: {{files: [{{file: missing.png, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n")).err().unwrap());
-        assert!(err.contains("missing.png does not exist") && err.contains("line 8"), "{err}");
+        let (line, _, message) = crate::stages::place(&plan_yaml(&format!("{base}  photos: {{files: [{{file: missing.png, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n")).err().unwrap());
+        assert!(message.contains("missing.png does not exist") && line == 8, "{line}: {message}");
         let err = format!("{:#}", plan_yaml(&format!("{base}  photos: {{files: [{{file: calibration.yaml, lamp: B, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n")).err().unwrap());
         assert!(err.contains("no spectrum named \"B\""), "{err}");
         let bad = base.replace("{given: srgb}", "{greys: {order: 9}}").replace("{boxes: {n: 9}}", "{boxes: {n: 90}}");

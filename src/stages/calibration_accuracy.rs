@@ -9,7 +9,7 @@ use anyhow::Context as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::Planner;
+use super::{Planner, located};
 use crate::calibrate::accuracy::{self, Errors, Trial, default_smoothness};
 use crate::calibrate::basis::{Basis, BasisKind};
 use crate::calibrate::cameras;
@@ -206,8 +206,7 @@ impl Stage for CalibrationAccuracy {
 /// Plans the study if the manifest has a `calibration_accuracy:` section.
 pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &p.manifest.calibration_accuracy else { return Ok(()) };
-    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
-    let files = cameras::camera_files(&p.dir.join(&s.cameras.value)).with_context(|| format!("calibration_accuracy: cameras at {}", at(&s.cameras.referenced)))?;
+    let files = cameras::camera_files(&p.dir.join(&s.cameras.value)).map_err(located(&s.cameras, "calibration_accuracy: cameras"))?;
     let cameras = files.iter().map(|f| Ok((f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), Sensitivities::read_csv(f)?))).collect::<anyhow::Result<Vec<_>>>()?;
     anyhow::ensure!(cameras.len() >= 2, "calibration_accuracy: leave-one-out needs two cameras at least");
     anyhow::ensure!(!s.noise.is_empty() && !s.bases.is_empty() && !s.lamp_sets.is_empty(), "calibration_accuracy: `noise`, `bases` and `lamp_sets` each need one entry at least");
@@ -219,13 +218,13 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         anyhow::ensure!(!set.is_empty(), "calibration_accuracy: an empty lamp set");
         let mut spectra = Vec::new();
         for name in set {
-            let lamp = p.spectrum(&name.value).with_context(|| format!("calibration_accuracy: lamp at {}", at(&name.referenced)))?;
+            let lamp = p.spectrum(&name.value).map_err(located(name, "calibration_accuracy: lamp"))?;
             grid.check_covered(&lamp, &format!("calibration_accuracy: the lamp {:?}", name.value))?;
             spectra.push(lamp);
         }
         lamp_sets.push((set.iter().map(|n| n.value.as_str()).collect::<Vec<_>>().join("+"), spectra));
     }
-    let evaluate = (s.evaluate.value.clone(), p.spectrum(&s.evaluate.value).with_context(|| format!("calibration_accuracy: evaluate at {}", at(&s.evaluate.referenced)))?);
+    let evaluate = (s.evaluate.value.clone(), p.spectrum(&s.evaluate.value).map_err(located(&s.evaluate, "calibration_accuracy: evaluate"))?);
     // Build each basis once here so that bad sizes fail at plan time.
     for b in &s.bases {
         Basis::new(b, &grid, &cameras.iter().skip(1).map(|c| c.1.clone()).collect::<Vec<_>>()).context("calibration_accuracy: bases")?;

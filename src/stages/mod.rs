@@ -54,6 +54,37 @@ impl Planner<'_> {
     }
 }
 
+/// A planning error at a place in the manifest; the CLI prints it as `FILE:LINE:COL` with
+/// the offending line, like a schema error. Make one with [`error_at`] or [`located`].
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct LocatedError {
+    /// Where in the manifest (1-based line and column).
+    pub location: serde_saphyr::Location,
+    /// What is wrong and what to do.
+    pub message: String,
+}
+
+/// An error pointing at `location` in the manifest.
+pub fn error_at(location: serde_saphyr::Location, message: impl Into<String>) -> anyhow::Error {
+    LocatedError { location, message: message.into() }.into()
+}
+
+/// `(line, column, message)` of a planning error made by [`error_at`] or [`located`], for
+/// tests that check where an error points.
+#[cfg(test)]
+pub(crate) fn place(e: &anyhow::Error) -> (u64, u64, String) {
+    let at = e.downcast_ref::<LocatedError>().unwrap_or_else(|| panic!("not a located error: {e:#}"));
+    (at.location.line(), at.location.column(), at.message.clone())
+}
+
+/// For `map_err`: the error, prefixed with `what`, pointing at the manifest value `at`
+/// (`p.spectrum(&name.value).map_err(located(&name, "lamp"))?`).
+pub fn located<T>(at: &serde_saphyr::Spanned<T>, what: impl std::fmt::Display) -> impl FnOnce(anyhow::Error) -> anyhow::Error {
+    let location = at.referenced;
+    move |e| error_at(location, format!("{what}: {e:#}"))
+}
+
 /// One stage module's planning step: looks at its section, adds its stages (if any).
 pub type PlanFn = fn(&mut Planner) -> anyhow::Result<()>;
 

@@ -6,7 +6,7 @@
 use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
 
-use super::Planner;
+use super::{Planner, located};
 use crate::calibrate::photo::Format;
 use crate::calibrate::response::ResponseCurve;
 use crate::calibrate::synth::{self, Layout, Sensor};
@@ -106,13 +106,12 @@ impl Stage for Photograph {
 /// Plans the stage if the manifest has a `photograph:` section.
 pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &p.manifest.photograph else { return Ok(()) };
-    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
     let camera_path = p.dir.join(&s.camera.value);
-    let camera = crate::spectrum::Sensitivities::read_csv(&camera_path).with_context(|| format!("photograph: camera at {}", at(&s.camera.referenced)))?;
+    let camera = crate::spectrum::Sensitivities::read_csv(&camera_path).map_err(located(&s.camera, "photograph: camera"))?;
     anyhow::ensure!(!s.lamps.is_empty(), "photograph: `lamps` needs one lamp at least");
     let mut lamps = Vec::new();
     for name in &s.lamps {
-        let spectrum = p.spectrum(&name.value).with_context(|| format!("photograph: lamp at {}", at(&name.referenced)))?;
+        let spectrum = p.spectrum(&name.value).map_err(located(name, "photograph: lamp"))?;
         lamps.push((name.value.clone(), spectrum));
     }
     anyhow::ensure!(s.white_level > 0.0 && s.white_level.is_finite(), "photograph: `white_level` must be positive, got {}", s.white_level);

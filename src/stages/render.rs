@@ -119,8 +119,10 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let (sensitivities, deps) = match camera {
         CameraSection::Csv { file } => (Some(Sensitivities::read_csv(&p.dir.join(&file.value)).with_context(|| format!("{}: camera sensitivities", at(p, file)))?), Vec::new()),
         CameraSection::From(stage) => {
-            anyhow::ensure!(stage.value == "calibrate", "{}: `camera: {{from: {}}}`: only `calibrate` produces a camera", at(p, stage), stage.value);
-            let calibrate = *p.planned.get("calibrate").with_context(|| format!("{}: `camera: {{from: calibrate}}` needs a `calibrate:` section in this manifest", at(p, stage)))?;
+            if stage.value != "calibrate" {
+                return Err(super::error_at(stage.referenced, format!("`camera: {{from: {}}}`: only `calibrate` produces a camera", stage.value)));
+            }
+            let calibrate = *p.planned.get("calibrate").ok_or_else(|| super::error_at(stage.referenced, "`camera: {from: calibrate}` needs a `calibrate:` section in this manifest"))?;
             (None, vec![(CAMERA_INPUT, calibrate)])
         }
     };

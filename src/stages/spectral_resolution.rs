@@ -12,7 +12,7 @@ use anyhow::Context as _;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::Planner;
+use super::{Planner, error_at, located};
 use crate::spectrum::bins::{combine, BoxBins};
 use crate::spectrum::resolution::{binned_error, hero_error};
 use crate::spectrum::{ChartSet, HeroSample, Observer, Spectrum, WavelengthSampler};
@@ -327,13 +327,12 @@ impl Stage for SpectralResolution {
 /// manifest on error.
 pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &p.manifest.spectral_resolution else { return Ok(()) };
-    let at = |l: &serde_saphyr::Location| format!("line {}, column {}", l.line(), l.column());
     if let Some((loc, message)) = s.problems().into_iter().next() {
-        anyhow::bail!("{message} (manifest {})", at(&loc));
+        return Err(error_at(loc, message));
     }
     let mut illuminants = Vec::new();
     for name in &s.illuminants {
-        let spectrum = p.spectrum(&name.value).with_context(|| format!("spectral_resolution: illuminant at {}", at(&name.referenced)))?;
+        let spectrum = p.spectrum(&name.value).map_err(located(name, "spectral_resolution: illuminant"))?;
         illuminants.push((name.value.clone(), spectrum));
     }
     let (hero_spp, hero_trials) = s.hero.as_ref().map_or((Vec::new(), 0), |h| (h.spp.iter().map(|v| v.value).collect(), h.trials.value));
@@ -415,12 +414,20 @@ mod tests {
     fn bad_sections_point_at_the_manifest() {
         let base = "version: 1\nspectra:\n  A: cie_a_closed_form\nspectral_resolution:\n  chart: ohta\n";
         let e = plan_yaml(&format!("{base}  illuminants: [B]\n  bins: [9]\n  ranges: [[380, 780]]\n")).err().unwrap();
-        assert!(format!("{e:#}").contains("illuminant at line 6, column 17: no spectrum named \"B\""), "{e:#}");
+        let (line, column, message) = crate::stages::place(&e);
+        assert_eq!((line, column), (6, 17));
+        assert!(message.contains("illuminant: no spectrum named \"B\""), "{message}");
         let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9, 0]\n  ranges: [[380, 780]]\n")).err().unwrap();
-        assert!(e.to_string().contains("0 bins; use 1 or more (manifest line 7, column 13)"), "{e:#}");
+        let (line, column, message) = crate::stages::place(&e);
+        assert_eq!((line, column), (7, 13));
+        assert!(message.contains("0 bins; use 1 or more"), "{message}");
         let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[780, 380]]\n")).err().unwrap();
-        assert!(format!("{e:#}").contains("range [780, 380] nm: the range must have lo < hi (manifest line 8, column 12)"), "{e:#}");
+        let (line, column, message) = crate::stages::place(&e);
+        assert_eq!((line, column), (8, 12));
+        assert!(message.contains("range [780, 380] nm: the range must have lo < hi"), "{message}");
         let e = plan_yaml(&format!("{base}  illuminants: [A]\n  bins: [9]\n  ranges: [[380, 780]]\n  hero: {{spp: [4], trials: 0}}\n")).err().unwrap();
-        assert!(e.to_string().contains("hero: 0; paths per pixel and trials must be 1 or more (manifest line 9, column 28)"), "{e:#}");
+        let (line, column, message) = crate::stages::place(&e);
+        assert_eq!((line, column), (9, 28));
+        assert!(message.contains("hero: 0; paths per pixel and trials must be 1 or more"), "{message}");
     }
 }
