@@ -19,9 +19,14 @@ use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::ray::{Ray as BvhRay, RayHit};
 
+use super::plane_cull::{PlaneSlab, SlabRay};
 use super::ray::Ray;
 use super::shape::{Shape, SurfacePoint};
 use super::triangle::ShearedRay;
+
+/// At most this many shapes per leaf: our f64 watertight test costs several f32 box tests,
+/// so small leaves pay (measured with `cargo bench --bench render`).
+const LEAF_SIZE: u32 = 2;
 
 /// The BVH with the shapes in its leaf order.
 pub struct Bvh {
@@ -30,6 +35,8 @@ pub struct Bvh {
     shapes: Vec<Shape>,
     /// `ids[i]`: the caller's index of `shapes[i]`.
     ids: Vec<u32>,
+    /// The plane slab of `shapes[i]` if it is a triangle: a cheap conservative pre-test.
+    slabs: Vec<Option<PlaneSlab>>,
     /// The scene extent S that traversal rays are expressed in.
     extent: f64,
 }
@@ -49,7 +56,7 @@ impl Bvh {
     /// Builds the BVH over `shapes`; hits report indices into this slice.
     pub fn new(shapes: &[Shape]) -> Bvh {
         if shapes.is_empty() {
-            return Bvh { cwbvh: CwBvh::default(), shapes: Vec::new(), ids: Vec::new(), extent: 1.0 };
+            return Bvh { cwbvh: CwBvh::default(), shapes: Vec::new(), ids: Vec::new(), slabs: Vec::new(), extent: 1.0 };
         }
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for s in shapes {
@@ -66,10 +73,18 @@ impl Bvh {
                 Aabb::new((a - pad).as_vec3a(), (b + pad).as_vec3a())
             })
             .collect();
-        let cwbvh = build_cwbvh(&boxes, obvhs::BvhBuildParams::medium_build(), &mut Duration::default());
+        let params = obvhs::BvhBuildParams { max_prims_per_leaf: LEAF_SIZE, ..obvhs::BvhBuildParams::medium_build() };
+        let cwbvh = build_cwbvh(&boxes, params, &mut Duration::default());
         let ids = cwbvh.primitive_indices.clone();
-        let shapes = ids.iter().map(|&i| shapes[i as usize]).collect();
-        Bvh { cwbvh, shapes, ids, extent }
+        let shapes: Vec<Shape> = ids.iter().map(|&i| shapes[i as usize]).collect();
+        let slabs = shapes
+            .iter()
+            .map(|s| match s {
+                Shape::Triangle(t) => Some(PlaneSlab::new(t)),
+                Shape::Sphere(_) => None,
+            })
+            .collect();
+        Bvh { cwbvh, shapes, ids, slabs, extent }
     }
 
     /// The traversal ray for `ray` and the factor k with t′ = 1 + k t.
@@ -90,8 +105,9 @@ impl Bvh {
         let mut hit = RayHit::none();
         let mut ray64 = *ray;
         let mut sheared = ShearedRay::new(ray);
+        let slab_ray = SlabRay::new(ray);
         let (bvh_ray, k) = self.bvh_ray(ray);
-        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.shapes[i].intersect_t_sheared(&ray64, &sheared) {
+        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.candidate(i, &ray64, &slab_ray).then(|| self.shapes[i].intersect_t_sheared(&ray64, &sheared)).flatten() {
             Some(t) => {
                 ray64.t_max = t;
                 sheared = sheared.with_t_max(t);
@@ -111,9 +127,16 @@ impl Bvh {
             return false;
         }
         let sheared = ShearedRay::new(ray);
+        let slab_ray = SlabRay::new(ray);
         !self.cwbvh.ray_traverse_miss(self.bvh_ray(ray).0, |_, i| {
-            if self.shapes[i].intersect_t_sheared(ray, &sheared).is_some() { 0.0 } else { f32::INFINITY }
+            if self.candidate(i, ray, &slab_ray) && self.shapes[i].intersect_t_sheared(ray, &sheared).is_some() { 0.0 } else { f32::INFINITY }
         })
+    }
+
+    /// Whether shape `i` may meet `ray`: false only if its plane slab certainly misses.
+    #[inline]
+    fn candidate(&self, i: usize, ray: &Ray, slab_ray: &SlabRay) -> bool {
+        self.slabs[i].is_none_or(|s| !s.culls(ray, slab_ray))
     }
 }
 

@@ -19,6 +19,7 @@ pub mod lambertian;
 pub mod light;
 pub mod mesh;
 pub mod output;
+pub mod plane_cull;
 #[cfg(test)]
 pub(crate) mod chi2;
 pub mod ray;
