@@ -3,15 +3,17 @@
 //!
 //! # Pieces
 //! - Geometry in f64: [`ray`] (error bounds, robust spawning, frames), [`triangle`]
-//!   (watertight test), [`sphere`], [`shape`], [`mesh`] (OBJ), [`bvh`] (obvhs CWBVH).
+//!   (watertight test), [`plane_cull`] (its cheap conservative pre-test), [`sphere`], [`shape`], [`mesh`] (OBJ), [`bvh`] (obvhs CWBVH).
 //! - Sampling: [`sampler`] (per-pixel Owen-scrambled Sobol), [`sampling`] (warps, MIS).
 //! - Optics and transport: [`camera`], [`lambertian`], [`light`], [`scene`],
 //!   [`spectral`] (bins or hero wavelengths), [`integrator`] (path tracing, NEE, MIS, RR).
 //! - Recording: [`film`] (deterministic tiled accumulation), [`sensor`] (camera RGB, XYZ,
-//!   luminance, exposure), [`image`] (one call from scene to film), [`output`] (EXR, PNG).
+//!   luminance, exposure), [`image`] (one call from scene to film), [`output`] (EXR, PNG),
+//!   [`false_colour`] (the luminance figure with its colour bar).
 
 pub mod bvh;
 pub mod camera;
+pub mod false_colour;
 pub mod film;
 pub mod image;
 pub mod integrator;

@@ -1,6 +1,7 @@
 //! The render stage: the `scene`, `camera` and `render` sections → a multi-layer EXR
-//! (camera RGB, XYZ, luminance, variance, samples), an sRGB preview and a JSON record of
-//! time and counts. Names are checked and spectra resolved at plan time, so the key covers
+//! (camera RGB, XYZ, luminance, variance, samples), a JSON record of time and counts, and
+//! the report's figures: `report/render.png` (the sRGB preview) and `report/luminance.svg`
+//! (false-colour luminance with a colour bar). Names are checked and spectra resolved at plan time, so the key covers
 //! every spectrum's content; mesh files are hashed as the stage's files.
 
 use std::collections::BTreeMap;
@@ -16,6 +17,7 @@ use crate::manifest::camera::CameraSection;
 use crate::manifest::render::{RenderSection, SpectralSpec};
 use crate::manifest::scene::{MaterialSpec, Quantity, ShapeSpec, TransformSpec, ViewSpec};
 use crate::render::camera::{Camera, ThinLens};
+use crate::render::false_colour::luminance_svg;
 use crate::render::film::Sampling;
 use crate::render::image::render_image;
 use crate::render::integrator::Transport;
@@ -288,7 +290,8 @@ impl Stage for RenderStage {
     }
 
     fn version(&self) -> u32 {
-        1
+        // 2: writes the report figures under report/.
+        2
     }
 
     fn params(&self) -> serde_json::Value {
@@ -335,8 +338,14 @@ impl Stage for RenderStage {
         write_exr_file(&ctx.out_dir().join("render.exr"), w, h, sensor::exr_layers(&film, exposure))?;
         let xyz: Vec<[f64; 3]> = film.mean.iter().map(|m| [m[3], m[4], m[5]]).collect();
         let preview_exposure = auto_exposure(&xyz);
-        write_png_preview(&ctx.out_dir().join("preview.png"), w, h, &xyz, preview_exposure)?;
-        let mean_luminance = film.mean.iter().map(|m| m[LUMINANCE]).sum::<f64>() / film.mean.len() as f64;
+        let report = ctx.out_dir().join("report");
+        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        write_png_preview(&report.join("render.png"), w, h, &xyz, preview_exposure)?;
+        let luminance: Vec<f64> = film.mean.iter().map(|m| m[LUMINANCE]).collect();
+        let (svg, scale) = luminance_svg(w, h, &luminance)?;
+        let svg_path = report.join("luminance.svg");
+        std::fs::write(&svg_path, svg).with_context(|| format!("writing {}", svg_path.display()))?;
+        let mean_luminance = luminance.iter().sum::<f64>() / luminance.len() as f64;
         let record = RenderRecord {
             seconds,
             counters,
@@ -352,6 +361,10 @@ impl Stage for RenderStage {
         ctx.set_meta("rays", counters.rays);
         ctx.set_meta("invalid_samples", counters.invalid);
         ctx.set_meta("mean_luminance_cd_m2", mean_luminance);
+        ctx.set_meta("paths_per_second", record.paths_per_second);
+        ctx.set_meta("rays_per_second", record.rays_per_second);
+        ctx.set_meta("preview_exposure", preview_exposure);
+        ctx.set_meta("luminance_scale_cd_m2", format!("1e{} to 1e{} (log)", scale.lo, scale.hi));
         Ok(())
     }
 }
@@ -459,7 +472,9 @@ pub(crate) mod tests {
         assert_eq!(ctx.meta()["invalid_samples"], 0);
         let exr = exr::prelude::read_all_flat_layers_from_file(out.path().join("render.exr")).unwrap();
         assert_eq!(exr.layer_data.len(), 5);
-        assert!(image::open(out.path().join("preview.png")).is_ok());
+        assert!(image::open(out.path().join("report/render.png")).is_ok());
+        let svg = std::fs::read_to_string(out.path().join("report/luminance.svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("cd/m²"));
         let record: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("render.json")).unwrap()).unwrap();
         assert!(record["mean_luminance"].as_f64().unwrap() > 0.0);
     }
