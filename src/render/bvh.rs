@@ -24,10 +24,6 @@ use super::ray::Ray;
 use super::shape::{Shape, SurfacePoint};
 use super::triangle::ShearedRay;
 
-/// At most this many shapes per leaf: our f64 watertight test costs several f32 box tests,
-/// so small leaves pay (measured with `cargo bench --bench render`).
-const LEAF_SIZE: u32 = 2;
-
 /// The BVH with the shapes in its leaf order.
 pub struct Bvh {
     cwbvh: CwBvh,
@@ -73,8 +69,7 @@ impl Bvh {
                 Aabb::new((a - pad).as_vec3a(), (b + pad).as_vec3a())
             })
             .collect();
-        let params = obvhs::BvhBuildParams { max_prims_per_leaf: LEAF_SIZE, ..obvhs::BvhBuildParams::medium_build() };
-        let cwbvh = build_cwbvh(&boxes, params, &mut Duration::default());
+        let cwbvh = build_cwbvh(&boxes, obvhs::BvhBuildParams::medium_build(), &mut Duration::default());
         let ids = cwbvh.primitive_indices.clone();
         let shapes: Vec<Shape> = ids.iter().map(|&i| shapes[i as usize]).collect();
         let slabs = shapes

@@ -90,7 +90,7 @@ pub fn luminance_svg(width: u32, height: u32, luminance: &[f64]) -> anyhow::Resu
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{total_w}" height="{h}" viewBox="0 0 {total_w} {h}" font-family="sans-serif" font-size="12">"#,
         h = ih + top + 8.0
     );
-    let _ = write!(svg, r#"<text x="0" y="16">Luminance (cd/m², log scale, {} decades; values ≤ 10^{} at the bottom colour)</text>"#, scale.hi - scale.lo, scale.lo);
+    let _ = write!(svg, r#"<text x="0" y="16">Luminance (cd/m², log scale, {} decades; values ≤ 10<tspan baseline-shift="super" font-size="9">{}</tspan> at the bottom colour)</text>"#, scale.hi - scale.lo, scale.lo);
     let _ = write!(svg, r#"<image x="0" y="{top}" width="{iw}" height="{ih}" style="image-rendering:pixelated" href="data:image/png;base64,{png}"/>"#);
     // The bar: 64 bands from the top (10^hi) down.
     let bands = 64;
