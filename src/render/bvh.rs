@@ -21,7 +21,7 @@ use obvhs::ray::{Ray as BvhRay, RayHit};
 
 use super::plane_cull::{PlaneSlab, SlabRay};
 use super::ray::Ray;
-use super::shape::{Shape, SurfacePoint};
+use super::shape::{Shape, ShapeHit, SurfacePoint};
 use super::triangle::ShearedRay;
 
 /// The BVH with the shapes in its leaf order.
@@ -96,24 +96,26 @@ impl Bvh {
         if self.shapes.is_empty() {
             return None;
         }
-        let mut best: Option<(usize, f64)> = None;
+        let mut best: Option<(usize, ShapeHit)> = None;
         let mut hit = RayHit::none();
         let mut ray64 = *ray;
         let mut sheared = ShearedRay::new(ray);
         let slab_ray = SlabRay::new(ray);
         let (bvh_ray, k) = self.bvh_ray(ray);
-        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.candidate(i, &ray64, &slab_ray).then(|| self.shapes[i].intersect_t_sheared(&ray64, &sheared)).flatten() {
-            Some(t) => {
+        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.candidate(i, &ray64, &slab_ray).then(|| self.shapes[i].hit_sheared(&ray64, &sheared)).flatten() {
+            Some(h) => {
+                let t = h.t();
                 ray64.t_max = t;
                 sheared = sheared.with_t_max(t);
-                best = Some((i, t));
+                best = Some((i, h));
                 ((1.0 + k * t) as f32).next_up()
             }
             None => f32::INFINITY,
         });
-        let (i, _) = best?;
-        let (t, point) = self.shapes[i].intersect(ray)?;
-        Some(Hit { shape: self.ids[i], t, point })
+        // t and the barycentrics do not depend on t_max, so the closest candidate's hit is
+        // the one the unshortened ray would compute.
+        let (i, h) = best?;
+        Some(Hit { shape: self.ids[i], t: h.t(), point: self.shapes[i].surface_point(ray, &h) })
     }
 
     /// Whether anything lies on the ray for 0 < t < `ray.t_max`.

@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use super::ray::{ErrorPoint, Ray};
 use super::sphere::Sphere;
-use super::triangle::{ShearedRay, Triangle};
+use super::triangle::{ShearedRay, Triangle, TriangleHit};
 
 /// A triangle or an analytic sphere.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -13,6 +13,26 @@ pub enum Shape {
     Triangle(Triangle),
     /// A sphere.
     Sphere(Sphere),
+}
+
+/// Where a ray meets a shape, before the surface point is computed (the BVH finds the
+/// closest of several candidates and builds only its point).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShapeHit {
+    /// Barycentrics and t on a triangle.
+    Triangle(TriangleHit),
+    /// The ray parameter on a sphere.
+    Sphere(f64),
+}
+
+impl ShapeHit {
+    /// The ray parameter.
+    pub fn t(&self) -> f64 {
+        match self {
+            ShapeHit::Triangle(h) => h.t,
+            ShapeHit::Sphere(t) => *t,
+        }
+    }
 }
 
 /// A surface point: where, with what error, and the front-side geometric normal.
@@ -35,16 +55,28 @@ impl Shape {
 
     /// The nearest hit with 0 < t < `ray.t_max`: its t and surface point.
     pub fn intersect(&self, ray: &Ray) -> Option<(f64, SurfacePoint)> {
+        let hit = self.hit_sheared(ray, &ShearedRay::new(ray))?;
+        Some((hit.t(), self.surface_point(ray, &hit)))
+    }
+
+    /// The nearest hit with 0 < t < `ray.t_max`, without its surface point (`sheared` must
+    /// be `ray`'s, with the same `t_max`).
+    pub fn hit_sheared(&self, ray: &Ray, sheared: &ShearedRay) -> Option<ShapeHit> {
         match self {
-            Shape::Triangle(tri) => {
-                let h = tri.intersect(ray)?;
-                Some((h.t, SurfacePoint { p: tri.point(h.b), n: tri.normal() }))
+            Shape::Triangle(tri) => tri.intersect_sheared(sheared).map(ShapeHit::Triangle),
+            Shape::Sphere(s) => s.intersect(ray).map(ShapeHit::Sphere),
+        }
+    }
+
+    /// The surface point of `hit`, a hit of `ray` on this shape from [`Shape::hit_sheared`].
+    pub fn surface_point(&self, ray: &Ray, hit: &ShapeHit) -> SurfacePoint {
+        match (self, hit) {
+            (Shape::Triangle(tri), ShapeHit::Triangle(h)) => SurfacePoint { p: tri.point(h.b), n: tri.normal() },
+            (Shape::Sphere(s), _) => {
+                let p = s.project(ray.at(hit.t()));
+                SurfacePoint { n: s.normal(p.p), p }
             }
-            Shape::Sphere(s) => {
-                let t = s.intersect(ray)?;
-                let p = s.project(ray.at(t));
-                Some((t, SurfacePoint { n: s.normal(p.p), p }))
-            }
+            (Shape::Triangle(tri), ShapeHit::Sphere(_)) => unreachable!("a sphere's hit handed to triangle {tri:?}"),
         }
     }
 
@@ -56,10 +88,7 @@ impl Shape {
     /// [`Shape::intersect_t`] with the ray's shear for triangles computed once by the caller
     /// (`sheared` must be `ray`'s, with the same `t_max`).
     pub fn intersect_t_sheared(&self, ray: &Ray, sheared: &ShearedRay) -> Option<f64> {
-        match self {
-            Shape::Triangle(tri) => tri.intersect_sheared(sheared).map(|h| h.t),
-            Shape::Sphere(s) => s.intersect(ray),
-        }
+        self.hit_sheared(ray, sheared).map(|h| h.t())
     }
 
     /// A point uniformly distributed over the area (pdf 1/area).
