@@ -19,8 +19,9 @@ use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::ray::{Ray as BvhRay, RayHit};
 
+use super::plane_cull::{PlaneSlab, SlabRay};
 use super::ray::Ray;
-use super::shape::{Shape, SurfacePoint};
+use super::shape::{Shape, ShapeHit, SurfacePoint};
 use super::triangle::ShearedRay;
 
 /// The BVH with the shapes in its leaf order.
@@ -30,6 +31,8 @@ pub struct Bvh {
     shapes: Vec<Shape>,
     /// `ids[i]`: the caller's index of `shapes[i]`.
     ids: Vec<u32>,
+    /// The plane slab of `shapes[i]` if it is a triangle: a cheap conservative pre-test.
+    slabs: Vec<Option<PlaneSlab>>,
     /// The scene extent S that traversal rays are expressed in.
     extent: f64,
 }
@@ -49,7 +52,7 @@ impl Bvh {
     /// Builds the BVH over `shapes`; hits report indices into this slice.
     pub fn new(shapes: &[Shape]) -> Bvh {
         if shapes.is_empty() {
-            return Bvh { cwbvh: CwBvh::default(), shapes: Vec::new(), ids: Vec::new(), extent: 1.0 };
+            return Bvh { cwbvh: CwBvh::default(), shapes: Vec::new(), ids: Vec::new(), slabs: Vec::new(), extent: 1.0 };
         }
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for s in shapes {
@@ -68,8 +71,15 @@ impl Bvh {
             .collect();
         let cwbvh = build_cwbvh(&boxes, obvhs::BvhBuildParams::medium_build(), &mut Duration::default());
         let ids = cwbvh.primitive_indices.clone();
-        let shapes = ids.iter().map(|&i| shapes[i as usize]).collect();
-        Bvh { cwbvh, shapes, ids, extent }
+        let shapes: Vec<Shape> = ids.iter().map(|&i| shapes[i as usize]).collect();
+        let slabs = shapes
+            .iter()
+            .map(|s| match s {
+                Shape::Triangle(t) => Some(PlaneSlab::new(t)),
+                Shape::Sphere(_) => None,
+            })
+            .collect();
+        Bvh { cwbvh, shapes, ids, slabs, extent }
     }
 
     /// The traversal ray for `ray` and the factor k with t′ = 1 + k t.
@@ -86,23 +96,26 @@ impl Bvh {
         if self.shapes.is_empty() {
             return None;
         }
-        let mut best: Option<(usize, f64)> = None;
+        let mut best: Option<(usize, ShapeHit)> = None;
         let mut hit = RayHit::none();
         let mut ray64 = *ray;
         let mut sheared = ShearedRay::new(ray);
+        let slab_ray = SlabRay::new(ray);
         let (bvh_ray, k) = self.bvh_ray(ray);
-        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.shapes[i].intersect_t_sheared(&ray64, &sheared) {
-            Some(t) => {
+        self.cwbvh.ray_traverse(bvh_ray, &mut hit, |_, i| match self.candidate(i, &ray64, &slab_ray).then(|| self.shapes[i].hit_sheared(&ray64, &sheared)).flatten() {
+            Some(h) => {
+                let t = h.t();
                 ray64.t_max = t;
                 sheared = sheared.with_t_max(t);
-                best = Some((i, t));
+                best = Some((i, h));
                 ((1.0 + k * t) as f32).next_up()
             }
             None => f32::INFINITY,
         });
-        let (i, _) = best?;
-        let (t, point) = self.shapes[i].intersect(ray)?;
-        Some(Hit { shape: self.ids[i], t, point })
+        // t and the barycentrics do not depend on t_max, so the closest candidate's hit is
+        // the one the unshortened ray would compute.
+        let (i, h) = best?;
+        Some(Hit { shape: self.ids[i], t: h.t(), point: self.shapes[i].surface_point(ray, &h) })
     }
 
     /// Whether anything lies on the ray for 0 < t < `ray.t_max`.
@@ -111,9 +124,16 @@ impl Bvh {
             return false;
         }
         let sheared = ShearedRay::new(ray);
+        let slab_ray = SlabRay::new(ray);
         !self.cwbvh.ray_traverse_miss(self.bvh_ray(ray).0, |_, i| {
-            if self.shapes[i].intersect_t_sheared(ray, &sheared).is_some() { 0.0 } else { f32::INFINITY }
+            if self.candidate(i, ray, &slab_ray) && self.shapes[i].intersect_t_sheared(ray, &sheared).is_some() { 0.0 } else { f32::INFINITY }
         })
+    }
+
+    /// Whether shape `i` may meet `ray`: false only if its plane slab certainly misses.
+    #[inline]
+    fn candidate(&self, i: usize, ray: &Ray, slab_ray: &SlabRay) -> bool {
+        self.slabs[i].is_none_or(|s| !s.culls(ray, slab_ray))
     }
 }
 

@@ -1,6 +1,7 @@
 //! The render stage: the `scene`, `camera` and `render` sections → a multi-layer EXR
-//! (camera RGB, XYZ, luminance, variance, samples), an sRGB preview and a JSON record of
-//! time and counts. Names are checked and spectra resolved at plan time, so the key covers
+//! (camera RGB, XYZ, luminance, variance, samples), a JSON record of time and counts, and
+//! the report's figures: `report/render.png` (the sRGB preview) and `report/luminance.svg`
+//! (false-colour luminance with a colour bar). Names are checked and spectra resolved at plan time, so the key covers
 //! every spectrum's content; mesh files are hashed as the stage's files.
 
 use std::collections::BTreeMap;
@@ -11,11 +12,12 @@ use anyhow::Context as _;
 use glam::{DMat4, DVec3};
 use serde::{Deserialize, Serialize};
 
-use super::Planner;
+use super::{Planner, error_at, located};
 use crate::manifest::camera::CameraSection;
 use crate::manifest::render::{RenderSection, SpectralSpec};
 use crate::manifest::scene::{MaterialSpec, Quantity, ShapeSpec, TransformSpec, ViewSpec};
 use crate::render::camera::{Camera, ThinLens};
+use crate::render::false_colour::luminance_svg;
 use crate::render::film::Sampling;
 use crate::render::image::render_image;
 use crate::render::integrator::Transport;
@@ -104,11 +106,6 @@ pub struct RenderRecord {
     pub mean_luminance: f64,
 }
 
-/// A Spanned value's place, for messages.
-fn at<T>(p: &Planner, s: &serde_saphyr::Spanned<T>) -> String {
-    format!("{}.yaml:{}:{}", p.experiment, s.referenced.line(), s.referenced.column())
-}
-
 /// The role under which the render reads a calibrated camera (`camera: {from: calibrate}`).
 pub const CAMERA_INPUT: &str = "camera";
 
@@ -117,19 +114,19 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let (Some(scene), Some(render)) = (&p.manifest.scene, &p.manifest.render) else { return Ok(()) };
     let camera = p.manifest.camera.as_ref().context("`render:` needs a `camera:` section giving the sensitivities (e.g. `camera: {csv: {file: ../data/cameras/NAME.csv}}`)")?;
     let (sensitivities, deps) = match camera {
-        CameraSection::Csv { file } => (Some(Sensitivities::read_csv(&p.dir.join(&file.value)).with_context(|| format!("{}: camera sensitivities", at(p, file)))?), Vec::new()),
+        CameraSection::Csv { file } => (Some(Sensitivities::read_csv(&p.dir.join(&file.value)).map_err(located(file, "camera sensitivities"))?), Vec::new()),
         CameraSection::From(stage) => {
             if stage.value != "calibrate" {
-                return Err(super::error_at(stage.referenced, format!("`camera: {{from: {}}}`: only `calibrate` produces a camera", stage.value)));
+                return Err(error_at(stage.referenced, format!("`camera: {{from: {}}}`: only `calibrate` produces a camera", stage.value)));
             }
-            let calibrate = *p.planned.get("calibrate").ok_or_else(|| super::error_at(stage.referenced, "`camera: {from: calibrate}` needs a `calibrate:` section in this manifest"))?;
+            let calibrate = *p.planned.get("calibrate").ok_or_else(|| error_at(stage.referenced, "`camera: {from: calibrate}` needs a `calibrate:` section in this manifest"))?;
             (None, vec![(CAMERA_INPUT, calibrate)])
         }
     };
     let mut materials = BTreeMap::new();
     for (name, m) in &scene.materials {
         let MaterialSpec::Lambertian { reflectance } = m;
-        let s = p.spectrum(&reflectance.value).with_context(|| format!("{}: material {name:?}", at(p, reflectance)))?;
+        let s = p.spectrum(&reflectance.value).map_err(located(reflectance, format!("material {name:?}")))?;
         materials.insert(name.clone(), s);
     }
     let mut objects = Vec::new();
@@ -137,19 +134,21 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         let name = o.name.clone().unwrap_or_else(|| format!("object {}", i + 1));
         if !materials.contains_key(&o.material.value) {
             let known: Vec<&str> = materials.keys().map(String::as_str).collect();
-            anyhow::bail!("{}: {name}: no material {:?} in `scene.materials` (defined: {})", at(p, &o.material), o.material.value, known.join(", "));
+            return Err(error_at(o.material.referenced, format!("{name}: no material {:?} in `scene.materials` (defined: {})", o.material.value, known.join(", "))));
         }
         let emission = match &o.emission {
             None => None,
             Some(e) => Some(EmissionParams {
-                spectrum: p.spectrum(&e.spectrum.value).with_context(|| format!("{}: emission of {name}", at(p, &e.spectrum)))?,
+                spectrum: p.spectrum(&e.spectrum.value).map_err(located(&e.spectrum, format!("emission of {name}")))?,
                 quantity: e.quantity,
                 scale: e.scale,
                 two_sided: e.two_sided,
             }),
         };
         if let ShapeSpec::Mesh { file, .. } = &o.shape.value {
-            anyhow::ensure!(p.dir.join(file).is_file(), "{}: {name}: mesh file {file:?} not found (paths are relative to the manifest)", at(p, &o.shape));
+            if !p.dir.join(file).is_file() {
+                return Err(error_at(o.shape.referenced, format!("{name}: mesh file {file:?} not found (paths are relative to the manifest)")));
+            }
         }
         objects.push(ObjectParams { name, shape: o.shape.value.clone(), material: o.material.value.clone(), emission, transform: o.transform.clone() });
     }
@@ -290,7 +289,8 @@ impl Stage for RenderStage {
     }
 
     fn version(&self) -> u32 {
-        1
+        // 2: writes the report figures under report/.
+        2
     }
 
     fn params(&self) -> serde_json::Value {
@@ -341,8 +341,14 @@ impl Stage for RenderStage {
         write_exr_file(&ctx.out_dir().join("render.exr"), w, h, sensor::exr_layers(&film, exposure))?;
         let xyz: Vec<[f64; 3]> = film.mean.iter().map(|m| [m[3], m[4], m[5]]).collect();
         let preview_exposure = auto_exposure(&xyz);
-        write_png_preview(&ctx.out_dir().join("preview.png"), w, h, &xyz, preview_exposure)?;
-        let mean_luminance = film.mean.iter().map(|m| m[LUMINANCE]).sum::<f64>() / film.mean.len() as f64;
+        let report = ctx.out_dir().join("report");
+        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        write_png_preview(&report.join("render.png"), w, h, &xyz, preview_exposure)?;
+        let luminance: Vec<f64> = film.mean.iter().map(|m| m[LUMINANCE]).collect();
+        let (svg, scale) = luminance_svg(w, h, &luminance)?;
+        let svg_path = report.join("luminance.svg");
+        std::fs::write(&svg_path, svg).with_context(|| format!("writing {}", svg_path.display()))?;
+        let mean_luminance = luminance.iter().sum::<f64>() / luminance.len() as f64;
         let record = RenderRecord {
             seconds,
             counters,
@@ -358,6 +364,10 @@ impl Stage for RenderStage {
         ctx.set_meta("rays", counters.rays);
         ctx.set_meta("invalid_samples", counters.invalid);
         ctx.set_meta("mean_luminance_cd_m2", mean_luminance);
+        ctx.set_meta("paths_per_second", record.paths_per_second);
+        ctx.set_meta("rays_per_second", record.rays_per_second);
+        ctx.set_meta("preview_exposure", preview_exposure);
+        ctx.set_meta("luminance_scale_cd_m2", format!("1e{} to 1e{} (log)", scale.lo, scale.hi));
         // The image's mean raw camera signal per channel (before exposure): the numbers a
         // calibrated camera must reproduce, up to one overall scale.
         for (c, name) in ["mean_camera_r", "mean_camera_g", "mean_camera_b"].into_iter().enumerate() {
@@ -472,7 +482,9 @@ pub(crate) mod tests {
         assert_eq!(ctx.meta()["invalid_samples"], 0);
         let exr = exr::prelude::read_all_flat_layers_from_file(out.path().join("render.exr")).unwrap();
         assert_eq!(exr.layer_data.len(), 5);
-        assert!(image::open(out.path().join("preview.png")).is_ok());
+        assert!(image::open(out.path().join("report/render.png")).is_ok());
+        let svg = std::fs::read_to_string(out.path().join("report/luminance.svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("cd/m²"));
         let record: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("render.json")).unwrap()).unwrap();
         assert!(record["mean_luminance"].as_f64().unwrap() > 0.0);
     }
