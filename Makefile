@@ -15,10 +15,14 @@ run: build
 test:
 	$(CARGO) test --locked --no-fail-fast
 
-## Benchmarks; prints a table (the pipeline benchmark times whole processes).
+## Benchmarks; each prints a table: the pipeline (whole processes), spectra, the renderer
+## (Cornell box beside its converged reference), calibration fits.
 bench:
 	$(CARGO) build --release --locked --examples
 	$(CARGO) bench --locked --bench pipeline
+	$(CARGO) bench --locked --bench spectrum
+	$(CARGO) bench --locked --bench render
+	$(CARGO) bench --locked --bench calibration
 
 ## Fuzzes the manifest parser for ten minutes (needs cargo-fuzz and nightly; see fuzz/README.md).
 fuzz:
