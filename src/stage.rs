@@ -94,6 +94,15 @@ impl StageContext {
         &self.out_dir
     }
 
+    /// The `report/` subdirectory of the output directory, created on first use. Files a
+    /// stage writes there (`NAME.svg|png|html|json`) are embedded in the experiment's report
+    /// (see `crate::stages::report`).
+    pub fn report_dir(&self) -> anyhow::Result<PathBuf> {
+        let dir = self.out_dir.join("report");
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        Ok(dir)
+    }
+
     /// Writes `value` as pretty JSON to output `name`.
     pub fn write_json(&self, name: &str, value: &impl serde::Serialize) -> anyhow::Result<()> {
         let path = self.out_dir.join(name);

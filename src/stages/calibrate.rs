@@ -106,8 +106,7 @@ impl Stage for Calibrate {
             let _ = writeln!(csv, "{l},{},{},{},{},{},{}", ch[0].curve[i], ch[1].curve[i], ch[2].curve[i], ch[0].uncertainty[i], ch[1].uncertainty[i], ch[2].uncertainty[i]);
         }
         std::fs::write(ctx.out_dir().join("curves.csv"), csv).context("writing curves.csv")?;
-        let report = ctx.out_dir().join("report");
-        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        let report = ctx.report_dir()?;
         self.figures(&report, &cal, &photos)?;
         std::fs::write(report.join("calibration.html"), html(&cal, reference)).context("writing report/calibration.html")?;
         for (c, name) in CHANNELS.iter().enumerate() {

@@ -181,8 +181,7 @@ impl Stage for CalibrationAccuracy {
         let trials = self.trials()?;
         let rows = summarise(&trials);
         ctx.write_json("trials.json", &trials)?;
-        let report = ctx.out_dir().join("report");
-        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        let report = ctx.report_dir()?;
         ctx.write_json("report/calibration_accuracy.json", &rows)?;
         std::fs::write(report.join("calibration_accuracy.html"), html(&rows, &self.params.evaluate.0, self.params.cameras.len())).context("writing report/calibration_accuracy.html")?;
         // Mean curve error (mean of channels) against noise: one line per basis and lamp set.

@@ -341,8 +341,7 @@ impl Stage for RenderStage {
         write_exr_file(&ctx.out_dir().join("render.exr"), w, h, sensor::exr_layers(&film, exposure))?;
         let xyz: Vec<[f64; 3]> = film.mean.iter().map(|m| [m[3], m[4], m[5]]).collect();
         let preview_exposure = auto_exposure(&xyz);
-        let report = ctx.out_dir().join("report");
-        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        let report = ctx.report_dir()?;
         write_png_preview(&report.join("render.png"), w, h, &xyz, preview_exposure)?;
         let luminance: Vec<f64> = film.mean.iter().map(|m| m[LUMINANCE]).collect();
         let (svg, scale) = luminance_svg(w, h, &luminance)?;

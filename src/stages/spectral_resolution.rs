@@ -296,8 +296,7 @@ impl Stage for SpectralResolution {
 
     fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
         let rows = self.rows()?;
-        let report = ctx.out_dir().join("report");
-        std::fs::create_dir_all(&report).with_context(|| format!("creating {}", report.display()))?;
+        let report = ctx.report_dir()?;
         ctx.write_json("report/spectral_resolution.json", &rows)?;
         let mut html = html_table(&rows, self.params.chart);
         log_log_plot(&report.join("spectral_resolution.svg"), "Colour error of N box bins vs exact integration", "bins N", "ΔE00 (mean: line, max: dots)", &bins_curves(&rows))
