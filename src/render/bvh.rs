@@ -6,10 +6,13 @@
 //! culls a shape the f64 test would hit. The closest-hit distance handed back to the
 //! traversal is rounded up, for the same reason.
 //!
-//! obvhs ignores boxes closer than t = 1e-4 along its ray (an absolute constant), which
-//! would lose every hit within 1e-4 units at small scene scales. So the traversal ray is
-//! the query ray started one scene extent S behind its origin, with direction d̂·S: the
-//! query's t ≥ 0 maps to t′ = 1 + t|d|/S ≥ 1, whatever the scale.
+//! obvhs ignores the ray's t_min and instead skips boxes that end before t = 1e-4 along
+//! its ray (an absolute constant), which would lose every hit within 1e-4 units at small
+//! scene scales. So the traversal ray has direction d̂·S (S the scene extent) and starts
+//! 1e-4 of it behind the query's origin: the query's t ≥ 0 maps to t′ = T₀ + t|d|/S with
+//! T₀ = 1e-4, whatever the scale, and obvhs's own cut-off now skips exactly the boxes
+//! behind the origin. A box holding a point at t ≥ 0 ends at t′ ≥ T₀ + 1e-6 after padding,
+//! far beyond the f32 rounding of t′.
 
 use std::time::Duration;
 
@@ -23,6 +26,9 @@ use super::plane_cull::{PlaneSlab, SlabRay};
 use super::ray::Ray;
 use super::shape::{Shape, ShapeHit, SurfacePoint};
 use super::triangle::ShearedRay;
+
+/// obvhs's fixed traversal cut-off (`cwbvh::node::EPSILON`): where the query ray starts.
+const T0: f64 = 1e-4;
 
 /// The BVH with the shapes in its leaf order.
 pub struct Bvh {
@@ -82,13 +88,13 @@ impl Bvh {
         Bvh { cwbvh, shapes, ids, slabs, extent }
     }
 
-    /// The traversal ray for `ray` and the factor k with t′ = 1 + k t.
+    /// The traversal ray for `ray` and the factor k with t′ = T₀ + k t.
     fn bvh_ray(&self, ray: &Ray) -> (BvhRay, f64) {
         let len = ray.d.length();
         let d = ray.d * (self.extent / len);
         let k = len / self.extent;
-        let t_max = if ray.t_max.is_finite() { ((1.0 + k * ray.t_max) as f32).next_up() } else { f32::INFINITY };
-        (BvhRay::new((ray.o - d).as_vec3a(), d.as_vec3a(), 0.0, t_max), k)
+        let t_max = if ray.t_max.is_finite() { ((T0 + k * ray.t_max) as f32).next_up() } else { f32::INFINITY };
+        (BvhRay::new((ray.o - d * T0).as_vec3a(), d.as_vec3a(), T0 as f32, t_max), k)
     }
 
     /// The closest hit with 0 < t < `ray.t_max`.
@@ -108,7 +114,7 @@ impl Bvh {
                 ray64.t_max = t;
                 sheared = sheared.with_t_max(t);
                 best = Some((i, h));
-                ((1.0 + k * t) as f32).next_up()
+                ((T0 + k * t) as f32).next_up()
             }
             None => f32::INFINITY,
         });

@@ -103,7 +103,7 @@ fn render_pixel<const N: usize, const K: usize>(
     for s in 0..sampling.spp {
         let sampler = PixelSampler::new(x, y, s, sampling.seed);
         let [px, py, lx, ly] = sampler.get4(SET_CAMERA);
-        let lambdas = tracer.setup.sample(sampler.get4(SET_WAVELENGTH)[0]);
+        let lambdas = tracer.setup.sample(|| sampler.get4(SET_WAVELENGTH)[0]);
         let ray = camera.ray(x, y, [px, py], [lx, ly]);
         counters.paths += 1;
         let l = tracer.radiance(ray, &lambdas, &sampler, counters);

@@ -4,14 +4,23 @@
 //!
 //! Dimensions are drawn four at a time. Set 0 is the camera (pixel x, y; lens x, y), set 1
 //! the wavelengths, and each bounce uses two sets (light choice, light u, v; BSDF u, v,
-//! roulette). `sobol_burley` serves 2¹⁶ samples per sequence and 64 sets: sample indices
-//! beyond 2¹⁶ move to a fresh scramble seed, and sets beyond 64 (bounces past 31) fall back
-//! to hashed independent uniforms.
+//! roulette). `sobol_burley` serves 2¹⁶ samples per sequence: sample indices beyond 2¹⁶
+//! move to a fresh scramble seed. Only the first [`SOBOL_SETS`] sets (the camera, the
+//! wavelengths and the first three bounces) are Sobol points; later bounces draw hashed
+//! independent uniforms, which cost a fraction as much: by then a path has been scattered
+//! through a dozen dimensions, and stratifying one more 4D projection barely lowers the
+//! pixel's variance.
+
+use sobol_burley::parts::{self, Int4};
 
 /// The dimension set of the camera sample.
 pub const SET_CAMERA: u32 = 0;
 /// The dimension set of the wavelength sample.
 pub const SET_WAVELENGTH: u32 = 1;
+
+/// How many dimension sets are Owen-scrambled Sobol points (at most
+/// `sobol_burley::NUM_DIMENSION_SETS_4D`); the rest are hashed uniforms.
+pub const SOBOL_SETS: u32 = 8;
 
 /// The first of the two dimension sets of bounce `bounce` (0 = the first surface hit).
 pub const fn set_bounce(bounce: u32) -> u32 {
@@ -23,6 +32,9 @@ pub const fn set_bounce(bounce: u32) -> u32 {
 pub struct PixelSampler {
     seed: u32,
     index: u32,
+    /// The bit-reversed, Owen-shuffled sample index: the same for every dimension set, so
+    /// computed once here rather than in each `sample_4d` call.
+    shuffled_rev: u32,
 }
 
 /// A 32-bit integer hash with good avalanche (the "lowbias32" finaliser, C. Wellons 2020).
@@ -40,13 +52,19 @@ impl PixelSampler {
     pub fn new(x: u32, y: u32, sample: u32, seed: u32) -> PixelSampler {
         let pattern = sample >> 16;
         let s = hash32(seed ^ hash32(x ^ hash32(y ^ hash32(pattern))));
-        PixelSampler { seed: s, index: sample & 0xffff }
+        let index = sample & 0xffff;
+        // As `sobol_burley::sample_4d` shuffles the index.
+        let shuffled_rev = parts::owen_scramble_rev(index.reverse_bits(), parts::hash(s ^ 0x79c68e4a));
+        PixelSampler { seed: s, index, shuffled_rev }
     }
 
     /// Four uniforms in [0, 1) from dimension set `set`.
     pub fn get4(&self, set: u32) -> [f64; 4] {
-        if set < sobol_burley::NUM_DIMENSION_SETS_4D {
-            sobol_burley::sample_4d(self.index, set, self.seed).map(f64::from)
+        if set < SOBOL_SETS {
+            // `sobol_burley::sample_4d` with the shuffled index precomputed.
+            let sobol = parts::sobol_int4_rev(self.shuffled_rev, set);
+            let scramble = Int4::from([self.seed.wrapping_mul(0x9c8f2d3b); 4]) ^ Int4::from([set; 4]) ^ Int4::from([0x912f69ba, 0x174f18ab, 0x691e72ca, 0xb40cc1b8]);
+            parts::owen_scramble_int4_rev(sobol, parts::hash_int4(scramble)).reverse_bits().to_f32_norm().map(f64::from)
         } else {
             let base = hash32(self.seed ^ hash32(self.index ^ hash32(set)));
             std::array::from_fn(|i| {
@@ -68,6 +86,15 @@ mod tests {
         assert_ne!(a, PixelSampler::new(4, 3, 17, 1).get4(SET_CAMERA));
         assert_ne!(a, PixelSampler::new(3, 4, 17, 2).get4(SET_CAMERA));
         assert_ne!(a, PixelSampler::new(3, 4, 17 + (1 << 16), 1).get4(SET_CAMERA));
+    }
+
+    /// The precomputed shuffle gives exactly `sobol_burley::sample_4d`'s points.
+    #[test]
+    fn matches_sobol_burley() {
+        for (i, set) in [(0, 0), (5, 1), (1000, 7), (65535, SOBOL_SETS - 1)] {
+            let s = PixelSampler::new(11, 13, i, 9);
+            assert_eq!(s.get4(set), sobol_burley::sample_4d(s.index, set, s.seed).map(f64::from));
+        }
     }
 
     /// Every dimension, including the hashed fallback, is uniform: each decile of 4096

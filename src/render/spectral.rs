@@ -86,11 +86,12 @@ impl<const N: usize, const K: usize> SpectralSetup<N, K> {
         }
     }
 
-    /// The wavelengths of a path from one uniform number.
-    pub fn sample(&self, u: f64) -> PathLambdas {
+    /// The wavelengths of a path from one uniform number, which `u` is asked for only when
+    /// the representation draws wavelengths (bins do not, and save the sampler call).
+    pub fn sample(&self, u: impl FnOnce() -> f64) -> PathLambdas {
         match self.repr {
             Representation::Bins(_) => PathLambdas::Bins,
-            Representation::Hero(sampler) => PathLambdas::Hero(HeroSample::new(sampler, u)),
+            Representation::Hero(sampler) => PathLambdas::Hero(HeroSample::new(sampler, u())),
         }
     }
 
@@ -136,7 +137,7 @@ mod tests {
         let n = 4096;
         let mean: f64 = (0..n)
             .map(|i| {
-                let w = hero.sample((i as f64 + 0.5) / n as f64);
+                let w = hero.sample(|| (i as f64 + 0.5) / n as f64);
                 hero.respond(&hero.eval(&lk, &w), &w).0[0]
             })
             .sum::<f64>()

@@ -27,7 +27,9 @@ pub struct TriangleHit {
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     o: DVec3,
-    k: [usize; 3],
+    /// The axis of the ray's largest direction component, which becomes z; x and y follow
+    /// it cyclically, so the permutation is one of three rotations.
+    kz: usize,
     sx: f64,
     sy: f64,
     sz: f64,
@@ -41,7 +43,8 @@ impl ShearedRay {
         let kx = (kz + 1) % 3;
         let ky = (kx + 1) % 3;
         let d = DVec3::new(ray.d[kx], ray.d[ky], ray.d[kz]);
-        ShearedRay { o: ray.o, k: [kx, ky, kz], sx: -d.x / d.z, sy: -d.y / d.z, sz: 1.0 / d.z, t_max: ray.t_max }
+        let sz = 1.0 / d.z;
+        ShearedRay { o: ray.o, kz, sx: -d.x * sz, sy: -d.y * sz, sz, t_max: ray.t_max }
     }
 
     /// The same ray with another far end.
@@ -53,7 +56,13 @@ impl ShearedRay {
     #[inline]
     fn shear(&self, p: DVec3) -> DVec3 {
         let q = p - self.o;
-        let q = DVec3::new(q[self.k[0]], q[self.k[1]], q[self.k[2]]);
+        // A match rather than indexing by kz: the branch is the same for every triangle a
+        // ray meets, so it predicts perfectly, and the components stay in registers.
+        let q = match self.kz {
+            0 => DVec3::new(q.y, q.z, q.x),
+            1 => DVec3::new(q.z, q.x, q.y),
+            _ => q,
+        };
         DVec3::new(q.x + self.sx * q.z, q.y + self.sy * q.z, q.z)
     }
 }
