@@ -1,5 +1,5 @@
-//! Unidirectional path tracing (Kajiya 1986) with next-event estimation on area lights,
-//! multiple importance sampling by the power heuristic (Veach & Guibas 1995), and Russian
+//! Unidirectional path tracing (Kajiya 1986) with next-event estimation on area and point
+//! lights, multiple importance sampling by the power heuristic (Veach & Guibas 1995), and Russian
 //! roulette. Depth counts path segments, as Mitsuba does: depth 1 sees emitters directly,
 //! depth 2 adds direct lighting.
 //!
@@ -7,7 +7,8 @@
 //!
 //! ```text
 //!   L += β · L_e(x, ω_o) · w_bsdf            (emitter hit by a BSDF-sampled ray)
-//!   L += β · R/π · |cosθ_i| · L_e(y) · w_light / (P(light) p_ω(y))     (NEE)
+//!   L += β · R/π · |cosθ_i| · L_e(y) · w_light / (P(light) p_ω(y))     (NEE, area light)
+//!   L += β · R/π · |cosθ_i| · I / d² / P(light)                         (NEE, point light)
 //!   β *= R                                   (cosine sampling: f cos / p = R exactly)
 //! ```
 //!
@@ -17,20 +18,23 @@
 use glam::DVec3;
 
 use super::lambertian;
-use super::light::{area_pdf, sample_area};
+use super::light::area_pdf;
 use super::ray::{Frame, Ray, spawn_ray, spawn_ray_to};
 use super::sampler::{PixelSampler, set_bounce};
 use super::sampling::power_heuristic;
 use super::scene::{Prepared, Scene};
 use super::spectral::{PathLambdas, SpectralSetup};
 
-/// Which estimators of direct light are combined.
+/// Which estimators of direct light from area lights are combined. Delta (point) lights
+/// are always found by next-event estimation with weight 1, under every strategy (pbrt-v4's
+/// convention): a BSDF-sampled ray cannot hit them, so `Bsdf` still samples them by NEE and
+/// `Mis` never puts them in the heuristic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Strategy {
     /// BSDF sampling and light sampling, weighted by the power heuristic.
     Mis,
-    /// BSDF sampling only (emitters are found by chance).
+    /// BSDF sampling only (area emitters are found by chance; point lights still by NEE).
     Bsdf,
     /// Light sampling only (emitters hit by BSDF rays after the first segment count zero).
     Light,
@@ -130,24 +134,22 @@ impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
             let [u_light, u_lx, u_ly, _] = sampler.get4(set_bounce(bounce));
             let [u_bx, u_by, u_rr, _] = sampler.get4(set_bounce(bounce) + 1);
 
-            if t.strategy != Strategy::Bsdf
-                && let Some((li, pmf)) = scene.chooser.choose(u_light)
+            // NEE; delta lights whatever the strategy, since no BSDF ray can hit them.
+            if let Some(ls) = scene.sample_light(hit.point.p.p, u_light, [u_lx, u_ly])
+                && (ls.delta || t.strategy != Strategy::Bsdf)
             {
-                let light = &scene.lights[li];
-                let lshape = &scene.shapes[light.shape as usize];
-                if let Some(ls) = sample_area(lshape, hit.point.p.p, [u_lx, u_ly]) {
-                    let wi_local = frame.to_local(ls.wi);
-                    let f = lambertian::f_over_reflectance(wo_local, wi_local) * wi_local.z;
-                    if f > 0.0 && light.emits_towards(ls.point.n, -ls.wi) {
-                        counters.rays += 1;
-                        if !scene.bvh.occluded(&spawn_ray_to(&hit.point.p, n, &ls.point.p, ls.point.n)) {
-                            let pl = pmf * ls.pdf;
-                            let w = if t.strategy == Strategy::Mis { power_heuristic(pl, lambertian::pdf(wo_local, wi_local)) } else { 1.0 };
-                            let le = self.setup.eval(&self.prepared.radiance[light.radiance as usize], lambdas);
-                            let k = f * w / pl;
-                            for j in 0..N {
-                                l[j] += beta[j] * r[j] * le[j] * k;
-                            }
+                let wi_local = frame.to_local(ls.wi);
+                let f = lambertian::f_over_reflectance(wo_local, wi_local) * wi_local.z;
+                if f > 0.0 {
+                    counters.rays += 1;
+                    if !scene.bvh.occluded(&spawn_ray_to(&hit.point.p, n, &ls.point, ls.n)) {
+                        // A delta light's pdf is a probability, not a density: MIS weight 1.
+                        let mis = t.strategy == Strategy::Mis && !ls.delta;
+                        let w = if mis { power_heuristic(ls.pdf, lambertian::pdf(wo_local, wi_local)) } else { 1.0 };
+                        let le = self.setup.eval(self.prepared.emission(ls.emission), lambdas);
+                        let k = f * w * ls.falloff / ls.pdf;
+                        for j in 0..N {
+                            l[j] += beta[j] * r[j] * le[j] * k;
                         }
                     }
                 }
@@ -210,21 +212,38 @@ pub(crate) mod tests {
         (mean, film.variance.iter().sum::<f64>().sqrt() / n)
     }
 
-    /// The camera inside a closed sphere of albedo ρ emitting L_e from its inside.
-    fn furnace<const N: usize>(rho: f64, le: f64, repr: Representation, transport: Transport, spp: u32) -> (Film<1>, Counters) {
+    /// The furnace sphere: radius 1 around this centre, enclosing the camera at the origin.
+    pub(crate) const FURNACE: Sphere = Sphere { center: DVec3::new(0.3, -0.2, 0.1), radius: 1.0 };
+
+    /// A closed sphere of albedo ρ, optionally emitting (both sides), for more lights to
+    /// be added.
+    pub(crate) fn furnace_builder(rho: f64, emitter: Option<&Emitter>) -> SceneBuilder {
         let mut b = SceneBuilder::default();
         let m = b.material("wall", flat(rho)).unwrap();
-        let sphere = Shape::Sphere(Sphere { center: DVec3::new(0.3, -0.2, 0.1), radius: 1.0 });
-        b.shape("sphere", sphere, m, Some(&Emitter { radiance: flat(le), two_sided: true })).unwrap();
-        let scene = b.build();
-        let setup = SpectralSetup::<N, 1>::new(repr, [mean_response()]);
-        let prepared = scene.prepare(&setup);
-        let tracer = PathTracer { scene: &scene, prepared: &prepared, setup: &setup, transport };
-        let camera = Camera::look_at(DVec3::ZERO, DVec3::Z, DVec3::Y, 90.0, 8, 8, None).unwrap();
-        render(&tracer, &camera, Sampling { spp, seed: 1 }, 0, &|_| {})
+        b.shape("sphere", Shape::Sphere(FURNACE), m, emitter).unwrap();
+        b
     }
 
-    fn one_bin() -> Representation {
+    /// The 8×8 camera at the origin looking along +z, 90° field of view.
+    pub(crate) fn furnace_camera() -> Camera {
+        Camera::look_at(DVec3::ZERO, DVec3::Z, DVec3::Y, 90.0, 8, 8, None).unwrap()
+    }
+
+    /// `scene` seen by `camera` with the mean response, N carried values.
+    pub(crate) fn render_scene<const N: usize>(scene: &Scene, camera: &Camera, repr: Representation, transport: Transport, spp: u32) -> (Film<1>, Counters) {
+        let setup = SpectralSetup::<N, 1>::new(repr, [mean_response()]);
+        let prepared = scene.prepare(&setup);
+        let tracer = PathTracer { scene, prepared: &prepared, setup: &setup, transport };
+        render(&tracer, camera, Sampling { spp, seed: 1 }, 0, &|_| {})
+    }
+
+    /// The camera inside a closed sphere of albedo ρ emitting L_e from its inside.
+    fn furnace<const N: usize>(rho: f64, le: f64, repr: Representation, transport: Transport, spp: u32) -> (Film<1>, Counters) {
+        let scene = furnace_builder(rho, Some(&Emitter { radiance: flat(le), two_sided: true })).build();
+        render_scene::<N>(&scene, &furnace_camera(), repr, transport, spp)
+    }
+
+    pub(crate) fn one_bin() -> Representation {
         Representation::Bins(BoxBins::new(400.0, 700.0, 1).unwrap())
     }
 
@@ -311,5 +330,121 @@ mod strategy_tests {
         }
         // Per-sample variance: MIS must beat BSDF sampling on a small light.
         assert!(se_mis * se_mis * 64.0 < se_bsdf * se_bsdf * 512.0, "MIS {se_mis} at 64 spp vs BSDF {se_bsdf} at 512 spp");
+    }
+}
+
+#[cfg(test)]
+mod point_light_tests {
+    use std::f64::consts::PI;
+
+    use super::tests::{FURNACE, flat, furnace_builder, furnace_camera, mean_and_error, one_bin, render_scene};
+    use super::*;
+    use crate::render::camera::Camera;
+    use crate::render::film::Film;
+    use crate::render::scene::SceneBuilder;
+    use crate::render::shape::Shape;
+    use crate::render::spectral::Representation;
+    use crate::render::triangle::Triangle;
+    use crate::spectrum::WavelengthSampler;
+
+    /// The mean of `f` over the footprint of pixel (x, y): 32×32 midpoint quadrature of the
+    /// box filter the film applies to jittered samples.
+    fn pixel_mean(camera: &Camera, x: u32, y: u32, f: impl Fn(&Ray) -> f64) -> f64 {
+        const Q: u32 = 32;
+        let sum: f64 = (0..Q * Q).map(|i| f(&camera.ray(x, y, [((i % Q) as f64 + 0.5) / Q as f64, ((i / Q) as f64 + 0.5) / Q as f64], [0.5; 2]))).sum();
+        sum / (Q * Q) as f64
+    }
+
+    /// Reflected direct light of a point light of intensity `i` at `light` on a Lambertian
+    /// surface of reflectance `r` at `p` with normal `n`: R I |cosθ| / (π d²).
+    fn direct(r: f64, i: f64, light: DVec3, p: DVec3, n: DVec3) -> f64 {
+        let d = light - p;
+        r * i * n.dot(d).abs() / (d.length() * PI * d.length_squared())
+    }
+
+    /// pbrt-v4's closed-sphere case with a point light: K_d = 0.5, I = π at the centre of a
+    /// unit sphere. Direct irradiance on the wall E = I/r² = π, so L_1 = K_d E/π = 1/2, and
+    /// every further bounce multiplies by K_d (inside a sphere, the irradiance from a diffuse
+    /// wall is uniform). Depth D (path segments) does NEE at the first D − 1 hits:
+    /// L = Σ_{k=1}^{D−1} 2^{−k} = 1 − 2^{1−D}. pbrt-v4's max depth 8 (bounces) is D = 9 here:
+    /// L = 1 − 2^{−8} = 0.99609375. Checked within 1 ± 0.025 and within 5 standard errors of
+    /// that sum (two-sided p ≈ 6e-7 per run), for MIS and light sampling, bins and hero.
+    #[test]
+    fn point_light_furnace_pbrt_case() {
+        let depth = 9;
+        let expected = 1.0 - f64::powi(0.5, depth as i32 - 1);
+        let mut b = furnace_builder(0.5, None);
+        b.point_light("bulb", FURNACE.center, flat(PI)).unwrap();
+        let scene = b.build();
+        let camera = furnace_camera();
+        let hero = Representation::Hero(WavelengthSampler::Visible);
+        for strategy in [Strategy::Mis, Strategy::Light] {
+            let t = Transport { max_depth: depth, rr_depth: 5, strategy };
+            for (name, (film, c)) in [("bins", render_scene::<1>(&scene, &camera, one_bin(), t, 32)), ("hero", render_scene::<4>(&scene, &camera, hero, t, 128))] {
+                let (mean, se) = mean_and_error(&film);
+                assert!((mean - 1.0).abs() < 0.025, "{strategy:?} {name}: {mean}");
+                assert!((mean - expected).abs() < 5.0 * se, "{strategy:?} {name}: {mean} ± {se}, expected {expected}");
+                assert!(se < 0.005, "{strategy:?} {name}: error {se} too large to test anything");
+                assert_eq!(c.invalid, 0);
+            }
+        }
+    }
+
+    /// The light off-centre: the direct term varies over the wall as K_d I cosθ/(π d²), but
+    /// the wall's first reflection still irradiates the sphere uniformly (Φ = 4π I reaches
+    /// the wall; E_2 = K_d Φ/(4π r²)), so L = K_d I cosθ/(π d²) + Σ_{k=2}^{D−1} K_d^k. The
+    /// image mean matches the pixel-footprint quadrature of that within 5 standard errors.
+    #[test]
+    fn point_light_furnace_off_centre() {
+        let depth = 9;
+        let light = FURNACE.center + DVec3::new(0.2, 0.4, -0.3);
+        let mut b = furnace_builder(0.5, None);
+        b.point_light("bulb", light, flat(PI)).unwrap();
+        let scene = b.build();
+        let camera = furnace_camera();
+        let indirect = 0.5 - f64::powi(0.5, depth as i32 - 1);
+        let wall = Shape::Sphere(FURNACE);
+        let (w, h) = camera.resolution();
+        let expected = (0..w * h)
+            .map(|i| {
+                let value = |ray: &Ray| wall.intersect(ray).map_or(f64::NAN, |(_, sp)| direct(0.5, PI, light, sp.p.p, sp.n));
+                pixel_mean(&camera, i % w, i / w, value) + indirect
+            })
+            .sum::<f64>()
+            / (w * h) as f64;
+        let t = Transport { max_depth: depth, rr_depth: 5, strategy: Strategy::Mis };
+        let (film, c) = render_scene::<1>(&scene, &camera, one_bin(), t, 32);
+        let (mean, se) = mean_and_error(&film);
+        assert!((mean - expected).abs() < 5.0 * se, "{mean} ± {se}, expected {expected}");
+        assert!(se < 0.01 * expected, "error {se} too large to test anything");
+        assert_eq!(c.invalid, 0);
+    }
+
+    /// The inverse-square law: a point light of I = 2 over a Lambertian plane of R = 0.5,
+    /// one bounce (depth 2). Every pixel matches the footprint mean of R I cosθ/(π d²)
+    /// within 5 of its standard errors (64 pixels: p ≈ 4e-5 for the test). BSDF-only
+    /// sampling gives the same image bit for bit: point lights are NEE's under every strategy.
+    #[test]
+    fn point_light_follows_the_inverse_square_law() {
+        let mut b = SceneBuilder::default();
+        let m = b.material("floor", flat(0.5)).unwrap();
+        let c = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+        for p in [[c(-10.0, -10.0), c(10.0, -10.0), c(10.0, 10.0)], [c(-10.0, -10.0), c(10.0, 10.0), c(-10.0, 10.0)]] {
+            b.shape("floor", Shape::Triangle(Triangle { p }), m, None).unwrap();
+        }
+        let light = DVec3::new(0.4, -0.3, 1.0);
+        b.point_light("bulb", light, flat(2.0)).unwrap();
+        let scene = b.build();
+        let camera = Camera::look_at(DVec3::new(0.0, 0.0, 4.0), DVec3::ZERO, DVec3::Y, 60.0, 8, 8, None).unwrap();
+        let render = |strategy| render_scene::<1>(&scene, &camera, one_bin(), Transport { max_depth: 2, rr_depth: 5, strategy }, 16);
+        let (film, counters): (Film<1>, Counters) = render(Strategy::Mis);
+        assert_eq!(counters.invalid, 0);
+        let (w, _) = camera.resolution();
+        for (i, (m, var)) in film.mean.iter().zip(&film.variance).enumerate() {
+            let on_floor = |ray: &Ray| direct(0.5, 2.0, light, ray.at(-ray.o.z / ray.d.z), DVec3::Z);
+            let expected = pixel_mean(&camera, i as u32 % w, i as u32 / w, on_floor);
+            assert!((m[0] - expected).abs() < 5.0 * var.sqrt(), "pixel {i}: {} ± {}, expected {expected}", m[0], var.sqrt());
+        }
+        assert_eq!(render(Strategy::Bsdf).0, film);
     }
 }

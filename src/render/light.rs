@@ -1,10 +1,11 @@
 //! Diffuse area lights (physics notes §1.2): a shape whose front side (or both sides) emits
-//! radiance L(λ) independent of direction, sampled uniformly by area, and a light chooser
-//! proportional to emitted power.
+//! radiance L(λ) independent of direction, sampled uniformly by area; the light sample that
+//! next-event estimation receives from an area or a delta light ([`super::point_light`]);
+//! and a light chooser proportional to emitted power.
 
 use glam::DVec3;
 
-use super::ray::Ray;
+use super::ray::{ErrorPoint, Ray};
 use super::shape::{Shape, SurfacePoint};
 
 /// How a diffuse emitter's strength is given. All spectral quantities are per nm.
@@ -49,9 +50,9 @@ impl AreaLight {
     }
 }
 
-/// A light sample seen from a reference point.
+/// A point sampled on an area light, seen from a reference point.
 #[derive(Clone, Copy, Debug)]
-pub struct LightSample {
+pub struct AreaSample {
     /// The point on the light.
     pub point: SurfacePoint,
     /// Unit direction from the reference point to the light point.
@@ -62,14 +63,52 @@ pub struct LightSample {
 
 /// Samples a point on `shape` uniformly by area and expresses its density in solid angle at
 /// `p`. `None` when the point is seen edge-on or coincides with `p` (zero contribution).
-pub fn sample_area(shape: &Shape, p: DVec3, u: [f64; 2]) -> Option<LightSample> {
+pub fn sample_area(shape: &Shape, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
     let point = shape.sample(u);
     let d = point.p.p - p;
     let dist2 = d.length_squared();
     let wi = d / dist2.sqrt();
     let cos_l = point.n.dot(wi).abs();
     let pdf = dist2 / (cos_l * shape.area());
-    (pdf.is_finite() && pdf > 0.0).then_some(LightSample { point, wi, pdf })
+    (pdf.is_finite() && pdf > 0.0).then_some(AreaSample { point, wi, pdf })
+}
+
+/// Which of a scene's emission spectra a light sample carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Emission {
+    /// An area light's radiance L(λ), by index into the scene's emitters.
+    Radiance(u32),
+    /// A point light's intensity I(λ), by index into the scene's point-light intensities.
+    Intensity(u32),
+}
+
+/// A light chosen and sampled for next-event estimation at a reference point x. The
+/// estimate of the light's direct contribution is
+///
+/// ```text
+///   f(ω_o, ω_i) |cosθ_i| · S(λ) · falloff · w_MIS / pdf
+/// ```
+///
+/// with S the [`Emission`] spectrum: for an area light falloff = 1 and pdf = P(light) p_ω;
+/// for a delta light falloff = 1/d² (intensity → irradiance) and pdf = P(light), the
+/// direction's own probability being 1 in the delta sense.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// The sampled point on the light, the shadow ray's end.
+    pub point: ErrorPoint,
+    /// The light's normal there (zero for a point light, whose position is exact).
+    pub n: DVec3,
+    /// Unit direction from x to the light point.
+    pub wi: DVec3,
+    /// P(light) × solid-angle density, or P(light) alone for a delta light.
+    pub pdf: f64,
+    /// Whether the light is a delta light: no BSDF sample can find it, so its MIS weight is
+    /// 1 and `pdf` must never enter a heuristic.
+    pub delta: bool,
+    /// 1 for an area light; 1/d² for a point light.
+    pub falloff: f64,
+    /// The spectrum S(λ).
+    pub emission: Emission,
 }
 
 /// The solid-angle density of [`sample_area`] at `p` for a hit at distance `t` along `ray`

@@ -5,7 +5,7 @@
 //! - Geometry in f64: [`ray`] (error bounds, robust spawning, frames), [`triangle`]
 //!   (watertight test), [`plane_cull`] (its cheap conservative pre-test), [`sphere`], [`shape`], [`mesh`] (OBJ), [`bvh`] (obvhs CWBVH).
 //! - Sampling: [`sampler`] (per-pixel Owen-scrambled Sobol), [`sampling`] (warps, MIS).
-//! - Optics and transport: [`camera`], [`lambertian`], [`light`], [`scene`],
+//! - Optics and transport: [`camera`], [`lambertian`], [`light`], [`point_light`], [`scene`],
 //!   [`spectral`] (bins or hero wavelengths), [`integrator`] (path tracing, NEE, MIS, RR).
 //! - Recording: [`film`] (deterministic tiled accumulation), [`sensor`] (camera RGB, XYZ,
 //!   luminance, exposure), [`image`] (one call from scene to film), [`output`] (EXR, PNG),
@@ -22,6 +22,7 @@ pub mod light;
 pub mod mesh;
 pub mod output;
 pub mod plane_cull;
+pub mod point_light;
 #[cfg(test)]
 pub(crate) mod chi2;
 pub mod ray;

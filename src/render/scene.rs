@@ -1,11 +1,16 @@
 //! A renderable scene: shapes with a Lambertian material each, some of them diffuse
-//! emitters, the BVH over them and the light chooser. Built with [`SceneBuilder`], which
-//! checks its input; prepared for a spectral representation with [`Scene::prepare`].
+//! emitters, point lights, the BVH over the shapes and the light chooser over all lights.
+//! Built with [`SceneBuilder`], which checks its input; prepared for a spectral
+//! representation with [`Scene::prepare`].
+
+use glam::DVec3;
 
 use crate::spectrum::{Nm, Spectrum, integrate::integrate};
 
 use super::bvh::Bvh;
-use super::light::{AreaLight, LightChooser};
+use super::light::{AreaLight, Emission, LightChooser, LightSample, sample_area};
+use super::point_light::PointLight;
+use super::ray::ErrorPoint;
 use super::shape::Shape;
 use super::spectral::{Lookup, SpectralSetup};
 
@@ -44,6 +49,24 @@ pub enum SceneError {
         /// The offending value.
         value: f64,
     },
+    /// A point light's intensity must be finite and non-negative.
+    #[error("point light {what:?}: intensity {value} W/sr/nm at {nm} nm is negative or not finite")]
+    PointIntensity {
+        /// Which light.
+        what: String,
+        /// The offending wavelength.
+        nm: Nm,
+        /// The offending value.
+        value: f64,
+    },
+    /// A point light needs finite coordinates.
+    #[error("point light {what:?}: position {position:?} is not finite")]
+    PointPosition {
+        /// Which light.
+        what: String,
+        /// The position given.
+        position: DVec3,
+    },
     /// A shape with no area, or with NaN/infinite coordinates.
     #[error("{what}: degenerate shape (zero area or non-finite coordinates): {shape:?}")]
     Degenerate {
@@ -63,6 +86,7 @@ pub struct SceneBuilder {
     materials: Vec<Spectrum>,
     emitters: Vec<Emitter>,
     lights: Vec<AreaLight>,
+    point_lights: Vec<PointLight>,
 }
 
 impl SceneBuilder {
@@ -105,17 +129,28 @@ impl SceneBuilder {
         Ok(())
     }
 
-    /// Builds the BVH and the light chooser (by emitted power Φ = π A ∫L dλ × sides).
+    /// Adds an isotropic point light (named `what` in errors) at `position` with spectral
+    /// intensity I(λ) ≥ 0 in W sr⁻¹ nm⁻¹.
+    pub fn point_light(&mut self, what: &str, position: DVec3, intensity: Spectrum) -> Result<(), SceneError> {
+        if !position.is_finite() {
+            return Err(SceneError::PointPosition { what: what.to_string(), position });
+        }
+        if let Some((&nm, &value)) = intensity.wavelengths().iter().zip(intensity.values()).find(|(_, v)| !(**v >= 0.0 && v.is_finite())) {
+            return Err(SceneError::PointIntensity { what: what.to_string(), nm, value });
+        }
+        self.point_lights.push(PointLight { position, intensity });
+        Ok(())
+    }
+
+    /// Builds the BVH and the light chooser over the area lights, then the point lights, by
+    /// emitted power: Φ = π A ∫L dλ × sides for an area light, Φ = 4π ∫I dλ for a point light.
     pub fn build(self) -> Scene {
-        let weights: Vec<f64> = self
-            .lights
-            .iter()
-            .map(|l| {
-                let sides = if l.two_sided { 2.0 } else { 1.0 };
-                let radiance = &self.emitters[l.radiance as usize].radiance;
-                std::f64::consts::PI * self.shapes[l.shape as usize].area() * sides * integrate(radiance, POWER_RANGE.0, POWER_RANGE.1)
-            })
-            .collect();
+        let area = self.lights.iter().map(|l| {
+            let sides = if l.two_sided { 2.0 } else { 1.0 };
+            let radiance = &self.emitters[l.radiance as usize].radiance;
+            std::f64::consts::PI * self.shapes[l.shape as usize].area() * sides * integrate(radiance, POWER_RANGE.0, POWER_RANGE.1)
+        });
+        let weights: Vec<f64> = area.chain(self.point_lights.iter().map(|l| l.power(POWER_RANGE))).collect();
         Scene {
             bvh: Bvh::new(&self.shapes),
             chooser: LightChooser::new(&weights),
@@ -125,6 +160,7 @@ impl SceneBuilder {
             materials: self.materials,
             emitters: self.emitters,
             lights: self.lights,
+            point_lights: self.point_lights,
         }
     }
 }
@@ -143,9 +179,12 @@ pub struct Scene {
     pub emitters: Vec<Emitter>,
     /// One light per emitting shape.
     pub lights: Vec<AreaLight>,
+    /// Point lights (delta lights: found by next-event estimation only).
+    pub point_lights: Vec<PointLight>,
     /// Ray queries.
     pub bvh: Bvh,
-    /// Picks a light for next-event estimation.
+    /// Picks a light for next-event estimation: indices below `lights.len()` are area
+    /// lights, the rest point lights in order.
     pub chooser: LightChooser,
 }
 
@@ -155,14 +194,62 @@ pub struct Prepared<const N: usize> {
     pub reflectance: Vec<Lookup<N>>,
     /// Radiance per emitter.
     pub radiance: Vec<Lookup<N>>,
+    /// Intensity per point light.
+    pub intensity: Vec<Lookup<N>>,
+}
+
+impl<const N: usize> Prepared<N> {
+    /// The prepared spectrum a light sample carries.
+    pub fn emission(&self, e: Emission) -> &Lookup<N> {
+        match e {
+            Emission::Radiance(i) => &self.radiance[i as usize],
+            Emission::Intensity(i) => &self.intensity[i as usize],
+        }
+    }
 }
 
 impl Scene {
-    /// Every material and emitter spectrum prepared for `setup`.
+    /// Every material, emitter and point-light spectrum prepared for `setup`.
     pub fn prepare<const N: usize, const K: usize>(&self, setup: &SpectralSetup<N, K>) -> Prepared<N> {
         Prepared {
             reflectance: self.materials.iter().map(|s| setup.lookup(s)).collect(),
             radiance: self.emitters.iter().map(|e| setup.lookup(&e.radiance)).collect(),
+            intensity: self.point_lights.iter().map(|l| setup.lookup(&l.intensity)).collect(),
+        }
+    }
+
+    /// Chooses a light with `u_choose` (by power) and samples it from `p` with `u` for
+    /// next-event estimation. `None` when there are no lights, the sample has zero density
+    /// or contribution (edge-on, at `p`), or an area light's point faces away from `p`.
+    pub fn sample_light(&self, p: DVec3, u_choose: f64, u: [f64; 2]) -> Option<LightSample> {
+        let (i, pmf) = self.chooser.choose(u_choose)?;
+        match self.lights.get(i) {
+            Some(light) => {
+                let s = sample_area(&self.shapes[light.shape as usize], p, u)?;
+                light.emits_towards(s.point.n, -s.wi).then_some(LightSample {
+                    point: s.point.p,
+                    n: s.point.n,
+                    wi: s.wi,
+                    pdf: pmf * s.pdf,
+                    delta: false,
+                    falloff: 1.0,
+                    emission: Emission::Radiance(light.radiance),
+                })
+            }
+            None => {
+                let k = i - self.lights.len();
+                let light = &self.point_lights[k];
+                let (wi, inv_d2) = light.incident(p)?;
+                Some(LightSample {
+                    point: ErrorPoint { p: light.position, error: DVec3::ZERO },
+                    n: DVec3::ZERO,
+                    wi,
+                    pdf: pmf,
+                    delta: true,
+                    falloff: inv_d2,
+                    emission: Emission::Intensity(k as u32),
+                })
+            }
         }
     }
 }
@@ -170,6 +257,8 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use glam::DVec3;
+
+    use std::f64::consts::PI;
 
     use super::*;
     use crate::render::sphere::Sphere;
@@ -191,6 +280,46 @@ mod tests {
         let ball = Shape::Sphere(Sphere { center: DVec3::ZERO, radius: 1.0 });
         let bad = Emitter { radiance: flat(-1.0), two_sided: false };
         assert!(matches!(b.shape("lamp", ball, m, Some(&bad)), Err(SceneError::NegativeEmission { .. })));
+    }
+
+    #[test]
+    fn rejects_bad_point_lights_with_names() {
+        let mut b = SceneBuilder::default();
+        let e = b.point_light("bulb", DVec3::new(0.0, f64::NAN, 0.0), flat(1.0)).unwrap_err();
+        assert!(matches!(e, SceneError::PointPosition { .. }) && e.to_string().contains("bulb"));
+        let e = b.point_light("bulb", DVec3::ZERO, flat(-1.0)).unwrap_err();
+        assert!(matches!(e, SceneError::PointIntensity { .. }) && e.to_string().contains("negative"));
+        b.point_light("bulb", DVec3::ZERO, flat(0.0)).unwrap();
+    }
+
+    /// Area and point lights share one chooser by power: area Φ = π A ∫L dλ (one side),
+    /// point Φ = 4π ∫I dλ; every sample reports its choice probability and a delta flag.
+    #[test]
+    fn mixed_lights_are_chosen_by_power() {
+        let mut b = SceneBuilder::default();
+        let m = b.material("white", flat(0.5)).unwrap();
+        // A unit sphere of L = 1, two-sided: Φ = π · 4π · 2 · 300 nm.
+        let ball = Shape::Sphere(Sphere { center: DVec3::new(0.0, 0.0, 5.0), radius: 1.0 });
+        b.shape("lamp", ball, m, Some(&Emitter { radiance: flat(1.0), two_sided: true })).unwrap();
+        // Point lights of I = π and 2π: Φ = 4π² · 300 nm and 8π² · 300 nm.
+        b.point_light("a", DVec3::new(0.0, 2.0, 0.0), flat(PI)).unwrap();
+        b.point_light("b", DVec3::new(0.0, 0.0, -3.0), flat(2.0 * PI)).unwrap();
+        let s = b.build();
+        let expected = [8.0 / 20.0, 4.0 / 20.0, 8.0 / 20.0];
+        for (i, e) in expected.iter().enumerate() {
+            assert!((s.chooser.pmf(i) - e).abs() < 1e-12, "light {i}: {} vs {e}", s.chooser.pmf(i));
+        }
+        // u in [0.6, 1) picks light b (pmf 2/5), a delta sample with 1/d² = 1/9.
+        let ls = s.sample_light(DVec3::ZERO, 0.75, [0.3, 0.6]).unwrap();
+        assert!(ls.delta && ls.emission == Emission::Intensity(1));
+        assert!((ls.pdf - 0.4).abs() < 1e-12 && (ls.falloff - 1.0 / 9.0).abs() < 1e-15);
+        assert!((ls.wi + DVec3::Z).length() < 1e-15);
+        let ls = s.sample_light(DVec3::ZERO, 0.5, [0.3, 0.6]).unwrap();
+        assert!(ls.delta && ls.emission == Emission::Intensity(0) && (ls.pdf - 0.2).abs() < 1e-12);
+        // u < 2/5 picks the sphere: a finite solid-angle density times 2/5, not delta.
+        let ls = s.sample_light(DVec3::ZERO, 0.1, [0.3, 0.6]).unwrap();
+        assert!(!ls.delta && ls.emission == Emission::Radiance(0) && ls.falloff == 1.0);
+        assert!(ls.pdf > 0.0 && ls.pdf.is_finite());
     }
 
     #[test]
