@@ -11,6 +11,8 @@
 //!       material: white
 //!       emission: {spectrum: lamp, quantity: radiance, scale: 1.0, two_sided: false}
 //!       transform: {translate: [0, -0.1, 0]}
+//!   point_lights:                  # isotropic point lights (optional)
+//!     - {name: bulb, position: [278, 500, 279], intensity: {spectrum: lamp, scale: 0.01}}
 //!   view:
 //!     position: [278, 273, -800]
 //!     look_at: [278, 273, 0]
@@ -34,6 +36,9 @@ pub struct SceneSection {
     pub materials: BTreeMap<String, MaterialSpec>,
     /// The objects.
     pub objects: Vec<ObjectSpec>,
+    /// Isotropic point lights (delta lights, found by next-event estimation only).
+    #[serde(default)]
+    pub point_lights: Vec<PointLightSpec>,
     /// Where the camera stands and what it sees.
     pub view: ViewSpec,
 }
@@ -157,6 +162,31 @@ pub enum Quantity {
     /// Total luminous flux in lm, `scale` giving the lumens and the spectrum the shape:
     /// L = S · Φ_v / (K_m ∫S ȳ dλ · π A sides).
     LuminousPower,
+}
+
+/// An isotropic point light: radiant intensity I(λ) = scale × spectrum in W sr⁻¹ nm⁻¹ in
+/// every direction from one point, so a surface at distance d receives E = I cosθ / d².
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointLightSpec {
+    /// A name for messages.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Position in the scene's `units`.
+    pub position: [f64; 3],
+    /// Its spectral intensity.
+    pub intensity: IntensitySpec,
+}
+
+/// A spectral radiant intensity.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntensitySpec {
+    /// The spectrum's name in `spectra:`; times `scale` it gives I(λ) in W sr⁻¹ nm⁻¹.
+    pub spectrum: Spanned<String>,
+    /// A non-negative factor on the spectrum (1 when absent).
+    #[serde(default)]
+    pub scale: Option<Spanned<f64>>,
 }
 
 /// An object transform.

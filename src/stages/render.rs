@@ -62,6 +62,17 @@ pub struct EmissionParams {
     pub two_sided: bool,
 }
 
+/// A point light with its intensity resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointLightParams {
+    /// Name for messages.
+    pub name: String,
+    /// Position in scene units.
+    pub position: [f64; 3],
+    /// Spectral intensity I(λ) (W sr⁻¹ nm⁻¹), the scale applied.
+    pub intensity: Spectrum,
+}
+
 /// Everything the render computes from; its JSON is the stage key's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RenderParams {
@@ -71,6 +82,9 @@ pub struct RenderParams {
     pub materials: BTreeMap<String, Spectrum>,
     /// The objects.
     pub objects: Vec<ObjectParams>,
+    /// Point lights (absent from the key when there are none, so older keys still hold).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub point_lights: Vec<PointLightParams>,
     /// Camera pose and optics.
     pub view: ViewSpec,
     /// The camera's sensitivities, or `None` to read them from the [`CAMERA_INPUT`] stage.
@@ -152,10 +166,22 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         }
         objects.push(ObjectParams { name, shape: o.shape.value.clone(), material: o.material.value.clone(), emission, transform: o.transform.clone() });
     }
+    let mut point_lights = Vec::new();
+    for (i, l) in scene.point_lights.iter().enumerate() {
+        let name = l.name.clone().unwrap_or_else(|| format!("point light {}", i + 1));
+        let spectrum = p.spectrum(&l.intensity.spectrum.value).map_err(located(&l.intensity.spectrum, format!("intensity of {name}")))?;
+        let scale = match &l.intensity.scale {
+            None => 1.0,
+            Some(s) if s.value >= 0.0 && s.value.is_finite() => s.value,
+            Some(s) => return Err(error_at(s.referenced, format!("{name}: intensity scale {} must be finite and non-negative (W/sr/nm per unit of the spectrum)", s.value))),
+        };
+        point_lights.push(PointLightParams { name, position: l.position, intensity: spectrum.scaled(scale) });
+    }
     let params = RenderParams {
         metres_per_unit: scene.units.metres(),
         materials,
         objects,
+        point_lights,
         view: scene.view.clone(),
         sensitivities,
         render: render.clone(),
@@ -280,6 +306,9 @@ pub fn build_scene(p: &RenderParams, dir: &Path) -> anyhow::Result<Scene> {
             b.shape(&format!("{} (triangle {})", o.name, i + 1), s, material_ids[o.material.as_str()], emitter.as_ref())?;
         }
     }
+    for l in &p.point_lights {
+        b.point_light(&l.name, DVec3::from(l.position) * p.metres_per_unit, l.intensity.clone())?;
+    }
     Ok(b.build())
 }
 
@@ -403,6 +432,7 @@ pub(crate) mod tests {
         RenderParams {
             metres_per_unit: Units::Millimetres.metres(),
             materials,
+            point_lights: Vec::new(),
             objects: vec![
                 object("white walls", &["floor", "ceiling", "back_wall"], "white"),
                 object("green wall", &["right_wall"], "green"),
@@ -513,6 +543,35 @@ pub(crate) mod tests {
             };
             assert!(err.contains(want), "{to}: {err}");
         }
+    }
+
+    /// `scene.point_lights` plans with the intensity resolved and scaled, builds a point
+    /// light at the position in metres, and refuses a negative scale where it is written.
+    #[test]
+    fn point_lights_plan_into_the_scene() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"));
+        let text = std::fs::read_to_string(dir.join("cornell_box.yaml")).unwrap();
+        let with = |scale: &str| {
+            let lights = format!("  point_lights:\n    - {{name: bulb, position: [278, 400, 279], intensity: {{spectrum: lamp, scale: {scale}}}}}\n  view:");
+            let manifest: crate::manifest::Manifest = serde_saphyr::from_str(&text.replacen("  view:", &lights, 1)).unwrap();
+            let mut builder = crate::dag::PlanBuilder::default();
+            crate::stages::plan(&manifest, dir, "cornell_box", &mut builder).map(|_| {
+                let stage = &builder.nodes().iter().find(|n| n.stage.kind() == "render").unwrap().stage;
+                serde_json::from_value::<RenderParams>(stage.params()).unwrap()
+            })
+        };
+        let p = with("0.5").unwrap();
+        let lamp = CsvTable::read(&Path::new(DATA).join("cornell_box/light_emission.csv")).unwrap().spectrum("emission", Outside::Zero).unwrap();
+        assert_eq!(p.point_lights, vec![PointLightParams { name: "bulb".into(), position: [278.0, 400.0, 279.0], intensity: lamp.scaled(0.5) }]);
+        let scene = build_scene(&p, dir).unwrap();
+        assert_eq!(scene.point_lights.len(), 1);
+        assert!((scene.point_lights[0].position - DVec3::new(0.278, 0.4, 0.279)).length() < 1e-12);
+        assert!(scene.chooser.pmf(scene.lights.len()) > 0.0, "the chooser can pick the point light");
+        let (line, _, message) = crate::stages::place(&with("-2").unwrap_err());
+        assert!(message.contains("bulb") && message.contains("non-negative"), "{message}");
+        assert_eq!(line as usize, text.lines().position(|l| l == "  view:").unwrap() + 2);
+        // Without point lights the key is what it was before they existed.
+        assert!(!serde_json::to_value(cornell(8, 1, bins16())).unwrap().as_object().unwrap().contains_key("point_lights"));
     }
 
     /// Which object each pixel's centre sees (index into `cornell().objects`), by shape ranges.
