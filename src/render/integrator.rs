@@ -212,6 +212,17 @@ pub(crate) mod tests {
         (mean, film.variance.iter().sum::<f64>().sqrt() / n)
     }
 
+    /// Asserts that the image mean is within 5 standard errors of `expected` (two-sided
+    /// p ≈ 6e-7), that the error is below `max_se` (so that the check tests something) and
+    /// that no sample was invalid; gives back the mean.
+    pub(crate) fn assert_mean(film: &Film<1>, c: &Counters, expected: f64, max_se: f64, what: &str) -> f64 {
+        let (mean, se) = mean_and_error(film);
+        assert!((mean - expected).abs() < 5.0 * se, "{what}: {mean} ± {se}, expected {expected}");
+        assert!(se < max_se, "{what}: error {se} too large to test anything");
+        assert_eq!(c.invalid, 0, "{what}");
+        mean
+    }
+
     /// The furnace sphere: radius 1 around this centre, enclosing the camera at the origin.
     pub(crate) const FURNACE: Sphere = Sphere { center: DVec3::new(0.3, -0.2, 0.1), radius: 1.0 };
 
@@ -255,10 +266,7 @@ pub(crate) mod tests {
             let t = Transport { max_depth: depth, rr_depth: 5, strategy: Strategy::Mis };
             let (film, c) = furnace::<1>(rho, 1.0, one_bin(), t, spp);
             let expected = (1.0 - f64::powi(rho, depth as i32)) / (1.0 - rho);
-            let (mean, se) = mean_and_error(&film);
-            assert!((mean - expected).abs() < 5.0 * se, "ρ = {rho}: {mean} ± {se}, expected {expected}");
-            assert!(se < 0.02 * expected, "ρ = {rho}: error {se} too large to test anything");
-            assert_eq!(c.invalid, 0);
+            assert_mean(&film, &c, expected, 0.02 * expected, &format!("ρ = {rho}"));
         }
     }
 
@@ -292,8 +300,9 @@ mod strategy_tests {
     use crate::render::triangle::Triangle;
     use crate::spectrum::BoxBins;
 
-    /// A closed unit box (albedo 0.6) lit by a small downward-facing quad under its ceiling.
-    fn lit_box(strategy: Strategy, spp: u32) -> Film<1> {
+    /// A closed unit box (albedo 0.6) lit by a small downward-facing quad under its ceiling,
+    /// and with `bulb` by a point light of comparable power too.
+    fn lit_box(strategy: Strategy, spp: u32, bulb: bool) -> Film<1> {
         let mut b = SceneBuilder::default();
         let m = b.material("wall", flat(0.6)).unwrap();
         let (walls, _) = crate::render::bvh::tests::box_shapes(1.0, DVec3::ZERO);
@@ -306,6 +315,9 @@ mod strategy_tests {
         for p in [[q(0.35, 0.55), q(0.65, 0.55), q(0.65, 0.85)], [q(0.35, 0.55), q(0.65, 0.85), q(0.35, 0.85)]] {
             b.shape("lamp", Shape::Triangle(Triangle { p }), m, Some(&lamp)).unwrap();
         }
+        if bulb {
+            b.point_light("bulb", DVec3::new(0.3, 0.7, 0.4), flat(0.2)).unwrap();
+        }
         let scene = b.build();
         let Shape::Triangle(lamp) = scene.shapes[12] else { unreachable!("shape 12 is the lamp") };
         assert!(lamp.normal().y < 0.0);
@@ -317,19 +329,22 @@ mod strategy_tests {
     }
 
     /// BSDF sampling only, light sampling only and MIS estimate the same image: their means
-    /// agree within 5 combined standard errors.
+    /// agree within 5 combined standard errors, with the area light alone and with a point
+    /// light beside it (which every strategy reaches by NEE).
     #[test]
     fn bsdf_light_and_mis_agree() {
-        let (mis, se_mis) = mean_and_error(&lit_box(Strategy::Mis, 64));
-        let (light, se_light) = mean_and_error(&lit_box(Strategy::Light, 64));
-        let (bsdf, se_bsdf) = mean_and_error(&lit_box(Strategy::Bsdf, 512));
-        assert!(mis > 0.1, "the box is lit: {mis}");
-        for (name, v, se) in [("light", light, se_light), ("bsdf", bsdf, se_bsdf)] {
-            let tol = 5.0 * (se * se + se_mis * se_mis).sqrt();
-            assert!((v - mis).abs() < tol, "{name} {v} vs MIS {mis} (tolerance {tol})");
+        for bulb in [false, true] {
+            let (mis, se_mis) = mean_and_error(&lit_box(Strategy::Mis, 64, bulb));
+            let (light, se_light) = mean_and_error(&lit_box(Strategy::Light, 64, bulb));
+            let (bsdf, se_bsdf) = mean_and_error(&lit_box(Strategy::Bsdf, 512, bulb));
+            assert!(mis > 0.1, "the box is lit: {mis}");
+            for (name, v, se) in [("light", light, se_light), ("bsdf", bsdf, se_bsdf)] {
+                let tol = 5.0 * (se * se + se_mis * se_mis).sqrt();
+                assert!((v - mis).abs() < tol, "bulb {bulb}: {name} {v} vs MIS {mis} (tolerance {tol})");
+            }
+            // Per-sample variance: MIS must beat BSDF sampling on a small light.
+            assert!(se_mis * se_mis * 64.0 < se_bsdf * se_bsdf * 512.0, "bulb {bulb}: MIS {se_mis} at 64 spp vs BSDF {se_bsdf} at 512 spp");
         }
-        // Per-sample variance: MIS must beat BSDF sampling on a small light.
-        assert!(se_mis * se_mis * 64.0 < se_bsdf * se_bsdf * 512.0, "MIS {se_mis} at 64 spp vs BSDF {se_bsdf} at 512 spp");
     }
 }
 
@@ -337,7 +352,7 @@ mod strategy_tests {
 mod point_light_tests {
     use std::f64::consts::PI;
 
-    use super::tests::{FURNACE, flat, furnace_builder, furnace_camera, mean_and_error, one_bin, render_scene};
+    use super::tests::{FURNACE, assert_mean, flat, furnace_builder, furnace_camera, one_bin, render_scene};
     use super::*;
     use crate::render::camera::Camera;
     use crate::render::film::Film;
@@ -381,11 +396,8 @@ mod point_light_tests {
         for strategy in [Strategy::Mis, Strategy::Light] {
             let t = Transport { max_depth: depth, rr_depth: 5, strategy };
             for (name, (film, c)) in [("bins", render_scene::<1>(&scene, &camera, one_bin(), t, 32)), ("hero", render_scene::<4>(&scene, &camera, hero, t, 128))] {
-                let (mean, se) = mean_and_error(&film);
+                let mean = assert_mean(&film, &c, expected, 0.005, &format!("{strategy:?} {name}"));
                 assert!((mean - 1.0).abs() < 0.025, "{strategy:?} {name}: {mean}");
-                assert!((mean - expected).abs() < 5.0 * se, "{strategy:?} {name}: {mean} ± {se}, expected {expected}");
-                assert!(se < 0.005, "{strategy:?} {name}: error {se} too large to test anything");
-                assert_eq!(c.invalid, 0);
             }
         }
     }
@@ -414,10 +426,7 @@ mod point_light_tests {
             / (w * h) as f64;
         let t = Transport { max_depth: depth, rr_depth: 5, strategy: Strategy::Mis };
         let (film, c) = render_scene::<1>(&scene, &camera, one_bin(), t, 32);
-        let (mean, se) = mean_and_error(&film);
-        assert!((mean - expected).abs() < 5.0 * se, "{mean} ± {se}, expected {expected}");
-        assert!(se < 0.01 * expected, "error {se} too large to test anything");
-        assert_eq!(c.invalid, 0);
+        assert_mean(&film, &c, expected, 0.01 * expected, "off-centre");
     }
 
     /// The inverse-square law: a point light of I = 2 over a Lambertian plane of R = 0.5,
