@@ -1,4 +1,4 @@
-//! The `scene` section: geometry, materials, emitters and the view.
+//! The `scene` section: geometry, materials, emitters, point lights and the view.
 //!
 //! ```yaml
 //! scene:

@@ -1,7 +1,7 @@
 //! Unidirectional path tracing (Kajiya 1986) with next-event estimation on area and point
-//! lights, multiple importance sampling by the power heuristic (Veach & Guibas 1995), and Russian
-//! roulette. Depth counts path segments, as Mitsuba does: depth 1 sees emitters directly,
-//! depth 2 adds direct lighting.
+//! lights, multiple importance sampling by the power heuristic (Veach & Guibas 1995), and
+//! Russian roulette. Depth counts path segments, as Mitsuba does: depth 1 sees emitters
+//! directly, depth 2 adds direct lighting.
 //!
 //! Per bounce, with throughput β (N spectral values) and ω_o = −ray direction:
 //!

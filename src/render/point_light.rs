@@ -7,8 +7,8 @@
 //!
 //! Its "sample" is the one direction ω_l with probability 1 in the delta sense: there is
 //! no finite density, so a delta light never enters a MIS heuristic (its weight is 1) and
-//! the estimate divides by the chooser's probability only (Veach 1997 §9.2; pbrt-v4
-//! `LightSampleContext`, `IsDeltaLight`).
+//! the estimate divides by the chooser's probability only (pbrt-v4 `PointLight::SampleLi`,
+//! whose pdf is 1, and `IsDeltaLight`, which keeps such lights out of MIS).
 
 use std::f64::consts::PI;
 
