@@ -131,11 +131,10 @@ impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
             let wo_local = frame.to_local(wo);
             let r = self.setup.eval(&self.prepared.reflectance[scene.material_of[shape] as usize], lambdas);
             let bounce = depth - 1;
-            let [u_light, u_lx, u_ly, _] = sampler.get4(set_bounce(bounce));
-            let [u_bx, u_by, u_rr, _] = sampler.get4(set_bounce(bounce) + 1);
+            let [u_lx, u_ly, u_bx, u_by] = sampler.get4(set_bounce(bounce));
 
             // NEE; delta lights whatever the strategy, since no BSDF ray can hit them.
-            if let Some(ls) = scene.sample_light(hit.point.p.p, u_light, [u_lx, u_ly])
+            if let Some(ls) = scene.sample_light(hit.point.p.p, [u_lx, u_ly])
                 && (ls.delta || t.strategy != Strategy::Bsdf)
             {
                 let wi_local = frame.to_local(ls.wi);
@@ -162,7 +161,7 @@ impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
             bsdf_pdf = Some(lambertian::pdf(wo_local, wi_local));
             if depth >= t.rr_depth {
                 let q = beta.iter().copied().fold(0.0, f64::max).min(0.95);
-                if u_rr >= q {
+                if sampler.roulette(bounce) >= q {
                     break;
                 }
                 for b in &mut beta {

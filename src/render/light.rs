@@ -121,6 +121,9 @@ pub fn area_pdf(shape: &Shape, ray: &Ray, t: f64, n: DVec3) -> f64 {
     if pdf.is_finite() { pdf } else { 0.0 }
 }
 
+/// The largest f64 below 1: remapped uniforms stay in [0, 1).
+const ONE_MINUS_EPSILON: f64 = 1.0 - f64::EPSILON / 2.0;
+
 /// Chooses a light with probability proportional to a weight (its power).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LightChooser {
@@ -146,10 +149,14 @@ impl LightChooser {
         LightChooser { cdf: cdf.into_iter().map(|c| c / last).collect() }
     }
 
-    /// The chosen light and its probability, or `None` when there are no lights.
-    pub fn choose(&self, u: f64) -> Option<(usize, f64)> {
+    /// The chosen light, its probability, and `u` remapped to a fresh uniform in [0, 1):
+    /// (u − cdf_{i−1}) / p_i, which given the choice is uniform again (pbrt-v4's
+    /// `SampleDiscrete` uRemapped), so one dimension both chooses the light and places the
+    /// point on it. `None` when there are no lights.
+    pub fn choose(&self, u: f64) -> Option<(usize, f64, f64)> {
         let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len().checked_sub(1)?);
-        Some((i, self.pmf(i)))
+        let (lo, pmf) = (if i == 0 { 0.0 } else { self.cdf[i - 1] }, self.pmf(i));
+        Some((i, pmf, ((u - lo) / pmf).clamp(0.0, ONE_MINUS_EPSILON)))
     }
 
     /// The probability of choosing light `i`.
@@ -178,11 +185,11 @@ mod tests {
     #[test]
     fn chooser_is_proportional_to_weights() {
         let c = LightChooser::new(&[1.0, 3.0, 0.0]);
-        assert_eq!(c.choose(0.1), Some((0, 0.25)));
-        assert_eq!(c.choose(0.5), Some((1, 0.75)));
+        assert_eq!(c.choose(0.1), Some((0, 0.25, 0.4)));
+        assert_eq!(c.choose(0.625), Some((1, 0.75, 0.5)));
         assert_eq!(c.pmf(2), 0.0);
         assert_eq!(LightChooser::new(&[]).choose(0.5), None);
-        assert_eq!(LightChooser::new(&[0.0, 0.0]).choose(0.7), Some((1, 0.5)));
+        assert_eq!(LightChooser::new(&[0.0, 0.0]).choose(0.75), Some((1, 0.5, 0.5)));
     }
 
     /// Area sampling of a triangle seen from a point: the directions' density is the

@@ -58,15 +58,10 @@ pub fn offset_origin(pi: &ErrorPoint, n: DVec3, w: DVec3) -> DVec3 {
     if w.dot(n) < 0.0 {
         offset = -offset;
     }
-    let mut po = pi.p + offset;
-    for i in 0..3 {
-        if offset[i] > 0.0 {
-            po[i] = po[i].next_up();
-        } else if offset[i] < 0.0 {
-            po[i] = po[i].next_down();
-        }
-    }
-    po
+    let po = pi.p + offset;
+    // One more ulp away from the surface, so the rounding of the sum cannot undo the offset.
+    let away = |p: f64, o: f64| if o > 0.0 { p.next_up() } else if o < 0.0 { p.next_down() } else { p };
+    DVec3::new(away(po.x, offset.x), away(po.y, offset.y), away(po.z, offset.z))
 }
 
 /// A ray leaving surface point `pi` with normal `n` in direction `w`.

@@ -3,12 +3,13 @@
 //! pixel, so a pixel's samples never depend on which thread renders it.
 //!
 //! Dimensions are drawn four at a time. Set 0 is the camera (pixel x, y; lens x, y), set 1
-//! the wavelengths, and each bounce uses two sets (light choice, light u, v; BSDF u, v,
-//! roulette). `sobol_burley` serves 2¹⁶ samples per sequence: sample indices beyond 2¹⁶
-//! move to a fresh scramble seed. Only the first [`SOBOL_SETS`] sets (the camera, the
-//! wavelengths and the first three bounces) are Sobol points; later bounces draw hashed
-//! independent uniforms, which cost a fraction as much: by then a path has been scattered
-//! through a dozen dimensions, and stratifying one more 4D projection barely lowers the
+//! the wavelengths, and each bounce one set (light choice and point on the light u, v, the
+//! choice's uniform remapped, see `LightChooser::choose`; BSDF u, v). `sobol_burley` serves
+//! 2¹⁶ samples per sequence: sample indices beyond 2¹⁶ move to a fresh scramble seed. Only
+//! the first [`SOBOL_SETS`] sets (the camera, the wavelengths and the first six bounces)
+//! are Sobol points; deeper bounces, and the Russian-roulette decisions, draw hashed
+//! independent uniforms, which cost a quarter as much: by then a path has been scattered
+//! through two dozen dimensions, and stratifying one more 4D projection barely lowers the
 //! pixel's variance.
 
 use sobol_burley::parts::{self, Int4};
@@ -22,10 +23,13 @@ pub const SET_WAVELENGTH: u32 = 1;
 /// `sobol_burley::NUM_DIMENSION_SETS_4D`); the rest are hashed uniforms.
 pub const SOBOL_SETS: u32 = 8;
 
-/// The first of the two dimension sets of bounce `bounce` (0 = the first surface hit).
+/// The dimension set of bounce `bounce` (0 = the first surface hit).
 pub const fn set_bounce(bounce: u32) -> u32 {
-    2 + 2 * bounce
+    2 + bounce
 }
+
+/// Where the hashed streams of the roulette decisions start: beyond every bounce's set.
+const ROULETTE_SETS: u32 = 1 << 16;
 
 /// The sample stream of one pixel sample.
 #[derive(Clone, Copy, Debug)]
@@ -66,12 +70,22 @@ impl PixelSampler {
             let scramble = Int4::from([self.seed.wrapping_mul(0x9c8f2d3b); 4]) ^ Int4::from([set; 4]) ^ Int4::from([0x912f69ba, 0x174f18ab, 0x691e72ca, 0xb40cc1b8]);
             parts::owen_scramble_int4_rev(sobol, parts::hash_int4(scramble)).reverse_bits().to_f32_norm().map(f64::from)
         } else {
-            let base = hash32(self.seed ^ hash32(self.index ^ hash32(set)));
-            std::array::from_fn(|i| {
-                let h = hash32(base.wrapping_add(i as u32).wrapping_mul(0x9e3779b9));
-                h as f64 / 4294967296.0
-            })
+            self.hashed4(set)
         }
+    }
+
+    /// The uniform that decides Russian roulette after bounce `bounce`.
+    pub fn roulette(&self, bounce: u32) -> f64 {
+        self.hashed4(ROULETTE_SETS + bounce)[0]
+    }
+
+    /// Four independent hashed uniforms in [0, 1) for stream `set`.
+    fn hashed4(&self, set: u32) -> [f64; 4] {
+        let base = hash32(self.seed ^ hash32(self.index ^ hash32(set)));
+        std::array::from_fn(|i| {
+            let h = hash32(base.wrapping_add(i as u32).wrapping_mul(0x9e3779b9));
+            h as f64 / 4294967296.0
+        })
     }
 }
 
@@ -101,7 +115,7 @@ mod tests {
     /// samples holds 409.6 ± 5σ (σ = 19.2).
     #[test]
     fn every_dimension_is_uniform() {
-        for set in [SET_CAMERA, set_bounce(5), 100] {
+        for set in [SET_CAMERA, set_bounce(5), set_bounce(9), ROULETTE_SETS + 3] {
             let mut hist = [[0u32; 10]; 4];
             for i in 0..4096 {
                 let u = PixelSampler::new(7, 9, i, 42).get4(set);

@@ -218,11 +218,13 @@ impl Scene {
         }
     }
 
-    /// Chooses a light with `u_choose` (by power) and samples it from `p` with `u` for
-    /// next-event estimation. `None` when there are no lights, the sample has zero density
-    /// or contribution (edge-on, at `p`), or an area light's point faces away from `p`.
-    pub fn sample_light(&self, p: DVec3, u_choose: f64, u: [f64; 2]) -> Option<LightSample> {
-        let (i, pmf) = self.chooser.choose(u_choose)?;
+    /// Chooses a light with `u[0]` (by power) and samples it from `p` with the remapped
+    /// `u[0]` and `u[1]` for next-event estimation. `None` when there are no lights, the
+    /// sample has zero density or contribution (edge-on, at `p`), or an area light's point
+    /// faces away from `p`.
+    pub fn sample_light(&self, p: DVec3, u: [f64; 2]) -> Option<LightSample> {
+        let (i, pmf, u0) = self.chooser.choose(u[0])?;
+        let u = [u0, u[1]];
         match self.lights.get(i) {
             Some(light) => {
                 let s = sample_area(&self.shapes[light.shape as usize], p, u)?;
@@ -310,14 +312,14 @@ mod tests {
             assert!((s.chooser.pmf(i) - e).abs() < 1e-12, "light {i}: {} vs {e}", s.chooser.pmf(i));
         }
         // u in [0.6, 1) picks light b (pmf 2/5), a delta sample with 1/d² = 1/9.
-        let ls = s.sample_light(DVec3::ZERO, 0.75, [0.3, 0.6]).unwrap();
+        let ls = s.sample_light(DVec3::ZERO, [0.75, 0.6]).unwrap();
         assert!(ls.delta && ls.emission == Emission::Intensity(1));
         assert!((ls.pdf - 0.4).abs() < 1e-12 && (ls.falloff - 1.0 / 9.0).abs() < 1e-15);
         assert!((ls.wi + DVec3::Z).length() < 1e-15);
-        let ls = s.sample_light(DVec3::ZERO, 0.5, [0.3, 0.6]).unwrap();
+        let ls = s.sample_light(DVec3::ZERO, [0.5, 0.6]).unwrap();
         assert!(ls.delta && ls.emission == Emission::Intensity(0) && (ls.pdf - 0.2).abs() < 1e-12);
         // u < 2/5 picks the sphere: a finite solid-angle density times 2/5, not delta.
-        let ls = s.sample_light(DVec3::ZERO, 0.1, [0.3, 0.6]).unwrap();
+        let ls = s.sample_light(DVec3::ZERO, [0.1, 0.6]).unwrap();
         assert!(!ls.delta && ls.emission == Emission::Radiance(0) && ls.falloff == 1.0);
         assert!(ls.pdf > 0.0 && ls.pdf.is_finite());
     }
