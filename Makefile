@@ -1,5 +1,7 @@
 # photomatch: the two set-up commands are `make run` and `make test`.
 CARGO ?= cargo
+# bash for `set -o pipefail`: a benchmark that fails must fail `make bench` through `tee`.
+SHELL := /bin/bash
 
 .PHONY: run test bench build fuzz clean
 
@@ -15,14 +17,18 @@ run: build
 test:
 	$(CARGO) test --locked --no-fail-fast
 
-## Benchmarks; each prints a table: the pipeline (whole processes), spectra, the renderer
-## (Cornell box beside its converged reference), calibration fits.
+## Benchmarks; each prints a table, and all of them go to target/bench.md: the pipeline
+## (whole processes), spectra, the renderer (Cornell box beside its converged reference,
+## and Mitsuba 3 on the same scene in the same run when it is installed), calibration fits.
 bench:
 	$(CARGO) build --release --locked --examples
-	$(CARGO) bench --locked --bench pipeline
-	$(CARGO) bench --locked --bench spectrum
-	$(CARGO) bench --locked --bench render
-	$(CARGO) bench --locked --bench calibration
+	@mkdir -p target && : > target/bench.md
+	set -o pipefail; $(CARGO) bench --locked --bench pipeline | tee -a target/bench.md
+	set -o pipefail; $(CARGO) bench --locked --bench spectrum | tee -a target/bench.md
+	set -o pipefail; $(CARGO) bench --locked --bench render | tee -a target/bench.md
+	if python3 -c 'import mitsuba' 2>/dev/null; then set -o pipefail; python3 bench/mitsuba_cornell.py | tee -a target/bench.md; \
+	else echo "Mitsuba 3 not installed (pip install mitsuba; Debian libllvm19): no side-by-side row" | tee -a target/bench.md; fi
+	set -o pipefail; $(CARGO) bench --locked --bench calibration | tee -a target/bench.md
 
 ## Fuzzes the manifest parser for ten minutes (needs cargo-fuzz and nightly; see fuzz/README.md).
 fuzz:

@@ -3,17 +3,22 @@
 //! paths/s and relMSE × seconds against a converged reference of the same representation.
 //!
 //! relMSE = mean over pixels and camera channels of (x − r)² / (r² + ε), ε = 1e-4, with the
-//! image scaled so that the reference's mean camera value is 1 (Mitsuba's definition with a
-//! stated scale). The reference's own noise, spp_test/spp_ref of the test's, is subtracted:
-//! E[(x − r)²] = Var x + Var r for independent x and r.
+//! image scaled so that the reference's mean camera value is m. The reference's own noise,
+//! spp_test/spp_ref of the test's, is subtracted: E[(x − r)²] = Var x + Var r for
+//! independent x and r. Two scales are printed, since ε makes the figure depend on it:
+//! m = 1, and m = 0.123, the mean of Mitsuba 3's image of this scene in its own units, in
+//! which the issue quotes Mitsuba's relMSE (1.3e-3 at 1,024 spp; `bench/mitsuba_cornell.py`
+//! reproduces 1.23e-3). At m = 0.123, ε hides the errors of the darkest pixels.
 //!
 //! relMSE × seconds only stops depending on the sample count once the reference term in
 //! the denominator is sharp and outliers are averaged out, so it is measured at the issue's
-//! operating point (1,024 spp against a 8,192-spp reference) by default. The reference takes
+//! operating point (1,024 spp against a 4,096-spp reference, whose noise is subtracted as
+//! above and whose per-pixel relative error, about 1.5%, barely disturbs the denominator)
+//! by default. The reference takes
 //! minutes and is kept in `target/bench-reference/`, named by a hash of the scene, the
 //! representation, the resolution and its sample count; delete the folder to recompute it.
 //!
-//! Environment: `BENCH_SPP` (default 1024), `BENCH_REF_SPP` (8192), `BENCH_RES` (256),
+//! Environment: `BENCH_SPP` (default 1024), `BENCH_REF_SPP` (4096), `BENCH_RES` (256),
 //! `BENCH_REPR` (`bins`, `hero` or `all`, the default).
 
 use std::path::{Path, PathBuf};
@@ -82,8 +87,9 @@ fn reference(p: &RenderParams, spectral: &SpectralSpec, spp: u32) -> Image {
     image
 }
 
-fn rel_mse(x: &Image, r: &Image) -> f64 {
-    let scale = r.iter().map(|m| m[0] + m[1] + m[2]).sum::<f64>() / (3 * r.len()) as f64;
+/// relMSE of `x` against `r`, both scaled so that `r`'s mean is `mean`.
+fn rel_mse(x: &Image, r: &Image, mean: f64) -> f64 {
+    let scale = r.iter().map(|m| m[0] + m[1] + m[2]).sum::<f64>() / (3 * r.len()) as f64 / mean;
     let mut sum = 0.0;
     for (a, b) in x.iter().zip(r) {
         for k in 0..3 {
@@ -94,24 +100,28 @@ fn rel_mse(x: &Image, r: &Image) -> f64 {
     sum / (3 * x.len()) as f64
 }
 
+/// The mean of Mitsuba 3's image of the scene (its units), the scale of the issue's figures.
+const MITSUBA_MEAN: f64 = 0.123;
+
 fn main() {
-    let (spp, ref_spp, res) = (env("BENCH_SPP", 1024), env("BENCH_REF_SPP", 8192), env("BENCH_RES", 256));
+    let (spp, ref_spp, res) = (env("BENCH_SPP", 1024), env("BENCH_REF_SPP", 4096), env("BENCH_RES", 256));
     let only = std::env::var("BENCH_REPR").unwrap_or_else(|_| "all".into());
     let p = params(res);
     println!("Cornell box {res}×{res}, max depth {}, RR from {}, {} threads; test {spp} spp, reference {ref_spp} spp", p.render.max_depth, p.render.rr_depth, rayon::current_num_threads());
-    println!("| representation | spp | seconds | Mpaths/s | Mrays/s | rays/path | relMSE | relMSE × s | invalid |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| representation | spp | seconds | Mpaths/s | Mrays/s | rays/path | relMSE | relMSE × s | relMSE, m = 0.123 | × s | invalid |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let all = [("bins", "16 bins 400–700 nm", SpectralSpec::Bins { count: 16, lo_nm: 400.0, hi_nm: 700.0 }), ("hero", "hero ×4, visible pdf", SpectralSpec::Hero(WavelengthSampler::Visible))];
     for (_, name, spectral) in all.into_iter().filter(|(key, ..)| only == "all" || only == *key) {
         let reference = reference(&p, &spectral, ref_spp);
         let (image, c, s) = render(&p, &spectral, spp, 1);
-        let corrected = rel_mse(&image, &reference) / (1.0 + spp as f64 / ref_spp as f64);
+        let [unit, issue] = [1.0, MITSUBA_MEAN].map(|m| rel_mse(&image, &reference, m) / (1.0 + spp as f64 / ref_spp as f64));
         println!(
-            "| {name} | {spp} | {s:.2} | {:.2} | {:.2} | {:.2} | {corrected:.3e} | {:.4} | {} |",
+            "| {name} | {spp} | {s:.2} | {:.2} | {:.2} | {:.2} | {unit:.3e} | {:.4} | {issue:.3e} | {:.4} | {} |",
             c.paths as f64 / s / 1e6,
             c.rays as f64 / s / 1e6,
             c.rays as f64 / c.paths as f64,
-            corrected * s,
+            unit * s,
+            issue * s,
             c.invalid
         );
     }
