@@ -110,7 +110,7 @@ impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
                         (None, _) | (Some(_), Strategy::Bsdf) => 1.0,
                         (Some(_), Strategy::Light) => 0.0,
                         (Some(p), Strategy::Mis) => {
-                            let pl = scene.chooser.pmf(li as usize) * area_pdf(&scene.shapes[shape], &ray, hit.t, hit.point.n);
+                            let pl = scene.chooser.pmf(li as usize) * area_pdf(light.area, &ray, hit.t, hit.point.n);
                             power_heuristic(p, pl)
                         }
                     };

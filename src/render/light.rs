@@ -40,6 +40,8 @@ pub struct AreaLight {
     pub radiance: u32,
     /// Whether the back side emits too.
     pub two_sided: bool,
+    /// The shape's area A (scene units²), kept since every light sample divides by it.
+    pub area: f64,
 }
 
 impl AreaLight {
@@ -61,15 +63,16 @@ pub struct AreaSample {
     pub pdf: f64,
 }
 
-/// Samples a point on `shape` uniformly by area and expresses its density in solid angle at
-/// `p`. `None` when the point is seen edge-on or coincides with `p` (zero contribution).
-pub fn sample_area(shape: &Shape, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
+/// Samples a point on `shape` (of area `area`) uniformly by area and expresses its density
+/// in solid angle at `p`. `None` when the point is seen edge-on or coincides with `p` (zero
+/// contribution).
+pub fn sample_area(shape: &Shape, area: f64, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
     let point = shape.sample(u);
     let d = point.p.p - p;
     let dist2 = d.length_squared();
     let wi = d / dist2.sqrt();
     let cos_l = point.n.dot(wi).abs();
-    let pdf = dist2 / (cos_l * shape.area());
+    let pdf = dist2 / (cos_l * area);
     (pdf.is_finite() && pdf > 0.0).then_some(AreaSample { point, wi, pdf })
 }
 
@@ -111,13 +114,13 @@ pub struct LightSample {
     pub emission: Emission,
 }
 
-/// The solid-angle density of [`sample_area`] at `p` for a hit at distance `t` along `ray`
-/// with light normal `n`.
-pub fn area_pdf(shape: &Shape, ray: &Ray, t: f64, n: DVec3) -> f64 {
+/// The solid-angle density of [`sample_area`] on a light of area `area` for a hit at
+/// distance `t` along `ray` with light normal `n`.
+pub fn area_pdf(area: f64, ray: &Ray, t: f64, n: DVec3) -> f64 {
     let d = ray.d * t;
     let dist2 = d.length_squared();
     let cos_l = n.dot(d).abs() / dist2.sqrt();
-    let pdf = dist2 / (cos_l * shape.area());
+    let pdf = dist2 / (cos_l * area);
     if pdf.is_finite() { pdf } else { 0.0 }
 }
 
@@ -201,10 +204,10 @@ mod tests {
         let shape = Shape::Triangle(Triangle { p: [DVec3::new(-1.0, -1.0, 1.0), DVec3::new(1.0, -1.0, 1.5), DVec3::new(0.0, 1.0, 0.8)] });
         let pdf = |w: DVec3| {
             let ray = Ray::new(p, w);
-            shape.intersect(&ray).map_or(0.0, |(t, sp)| area_pdf(&shape, &ray, t, sp.n))
+            shape.intersect(&ray).map_or(0.0, |(t, sp)| area_pdf(shape.area(), &ray, t, sp.n))
         };
         let cfg = Chi2 { res: [40, 80], sub: 32, ..Chi2::default() };
-        let pv = sphere_test(cfg, |u| sample_area(&shape, p, u).map(|s| s.wi), pdf);
+        let pv = sphere_test(cfg, |u| sample_area(&shape, shape.area(), p, u).map(|s| s.wi), pdf);
         assert!(pv > Chi2::ALPHA, "p = {pv}");
         let mut i = 0u32;
         let wrong = |_u: [f64; 2]| loop {

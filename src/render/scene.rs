@@ -119,7 +119,7 @@ impl SceneBuilder {
                         self.emitters.len() - 1
                     }
                 } as u32;
-                self.lights.push(AreaLight { shape: self.shapes.len() as u32, radiance, two_sided: e.two_sided });
+                self.lights.push(AreaLight { shape: self.shapes.len() as u32, radiance, two_sided: e.two_sided, area: shape.area() });
                 Some(self.lights.len() as u32 - 1)
             }
         };
@@ -148,7 +148,7 @@ impl SceneBuilder {
         let area = self.lights.iter().map(|l| {
             let sides = if l.two_sided { 2.0 } else { 1.0 };
             let radiance = &self.emitters[l.radiance as usize].radiance;
-            std::f64::consts::PI * self.shapes[l.shape as usize].area() * sides * integrate(radiance, POWER_RANGE.0, POWER_RANGE.1)
+            std::f64::consts::PI * l.area * sides * integrate(radiance, POWER_RANGE.0, POWER_RANGE.1)
         });
         let weights: Vec<f64> = area.chain(self.point_lights.iter().map(|l| l.power(POWER_RANGE))).collect();
         Scene {
@@ -227,7 +227,7 @@ impl Scene {
         let u = [u0, u[1]];
         match self.lights.get(i) {
             Some(light) => {
-                let s = sample_area(&self.shapes[light.shape as usize], p, u)?;
+                let s = sample_area(&self.shapes[light.shape as usize], light.area, p, u)?;
                 light.emits_towards(s.point.n, -s.wi).then_some(LightSample {
                     point: s.point.p,
                     n: s.point.n,
