@@ -319,7 +319,8 @@ impl Stage for RenderStage {
 
     fn version(&self) -> u32 {
         // 2: writes the report figures under report/.
-        2
+        // 3: one Sobol set per bounce and hashed roulette: other sample points, other pixels.
+        3
     }
 
     fn params(&self) -> serde_json::Value {
