@@ -60,8 +60,24 @@ pub fn offset_origin(pi: &ErrorPoint, n: DVec3, w: DVec3) -> DVec3 {
     }
     let po = pi.p + offset;
     // One more ulp away from the surface, so the rounding of the sum cannot undo the offset.
-    let away = |p: f64, o: f64| if o > 0.0 { p.next_up() } else if o < 0.0 { p.next_down() } else { p };
-    DVec3::new(away(po.x, offset.x), away(po.y, offset.y), away(po.z, offset.z))
+    DVec3::new(step_towards(po.x, offset.x), step_towards(po.y, offset.y), step_towards(po.z, offset.z))
+}
+
+/// The neighbour of the finite `p` in the direction of `o`'s sign: `p.next_up()` for o > 0,
+/// `p.next_down()` for o < 0, `p` itself otherwise (pbrt-v4 `NextFloatUp`/`NextFloatDown`,
+/// §6.8.2), as integer arithmetic on the bits, without the standard functions' NaN and
+/// infinity branches (three calls per offset origin, several per bounce).
+#[inline]
+fn step_towards(p: f64, o: f64) -> f64 {
+    if !(o > 0.0 || o < 0.0) {
+        return p;
+    }
+    // ±0 steps to the smallest subnormal of o's sign.
+    let bits = if p == 0.0 { 0f64.copysign(o).to_bits() } else { p.to_bits() };
+    // The magnitude grows (bits + 1) when p and o share a sign and shrinks (bits − 1) when
+    // they do not: the sign bit of p ⊕ o, spread by the arithmetic shift, gives +1 or −1.
+    let step = (((bits ^ o.to_bits()) as i64 >> 63) as u64) | 1;
+    f64::from_bits(bits.wrapping_add(step))
 }
 
 /// A ray leaving surface point `pi` with normal `n` in direction `w`.
@@ -147,6 +163,21 @@ mod tests {
         let (a, b) = (1.0 + f64::EPSILON, 1.0 - f64::EPSILON);
         // a·b − 1 = −ε², which the naive product rounds to 0.
         assert!(difference_of_products(a, b, 1.0, 1.0) < 0.0);
+    }
+
+    /// `step_towards` is `next_up`/`next_down` bit for bit on every kind of finite value.
+    #[test]
+    fn step_towards_matches_next_up_and_down() {
+        let tiny = f64::from_bits(1);
+        for p in [0.0, -0.0, tiny, -tiny, f64::MIN_POSITIVE, -f64::MIN_POSITIVE, 1.0, -1.0, 0.1, -3e7, f64::MAX, -f64::MAX] {
+            for o in [1e-300, -1e-300, 2.0, -2.0] {
+                let expected = if o > 0.0 { p.next_up() } else { p.next_down() };
+                assert_eq!(step_towards(p, o).to_bits(), expected.to_bits(), "p = {p:e}, o = {o:e}");
+            }
+            for o in [0.0, -0.0, f64::NAN] {
+                assert_eq!(step_towards(p, o).to_bits(), p.to_bits());
+            }
+        }
     }
 
     #[test]
