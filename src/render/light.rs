@@ -42,9 +42,22 @@ pub struct AreaLight {
     pub two_sided: bool,
     /// The shape's area A (scene units²), kept since every light sample divides by it.
     pub area: f64,
+    /// A triangle's unit front normal, the same at every point of it, kept since every
+    /// light sample needs it (`None` for a sphere, whose normal varies).
+    pub normal: Option<DVec3>,
 }
 
 impl AreaLight {
+    /// The light on `shape`, shape number `index` of the scene, emitting the scene's
+    /// radiance spectrum number `radiance`.
+    pub fn new(index: u32, shape: &Shape, radiance: u32, two_sided: bool) -> AreaLight {
+        let normal = match shape {
+            Shape::Triangle(t) => Some(t.normal()),
+            Shape::Sphere(_) => None,
+        };
+        AreaLight { shape: index, radiance, two_sided, area: shape.area(), normal }
+    }
+
     /// Whether the light emits towards `w` (pointing away from the surface) at a point with
     /// front normal `n`.
     pub fn emits_towards(&self, n: DVec3, w: DVec3) -> bool {
@@ -63,16 +76,19 @@ pub struct AreaSample {
     pub pdf: f64,
 }
 
-/// Samples a point on `shape` (of area `area`) uniformly by area and expresses its density
+/// Samples a point on `light`'s shape `shape` uniformly by area and expresses its density
 /// in solid angle at `p`. `None` when the point is seen edge-on or coincides with `p` (zero
 /// contribution).
-pub fn sample_area(shape: &Shape, area: f64, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
-    let point = shape.sample(u);
+pub fn sample_area(light: &AreaLight, shape: &Shape, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
+    let point = match (shape, light.normal) {
+        (Shape::Triangle(t), Some(n)) => SurfacePoint { p: t.sample(u), n },
+        _ => shape.sample(u),
+    };
     let d = point.p.p - p;
     let dist2 = d.length_squared();
     let wi = d / dist2.sqrt();
     let cos_l = point.n.dot(wi).abs();
-    let pdf = dist2 / (cos_l * area);
+    let pdf = dist2 / (cos_l * light.area);
     (pdf.is_finite() && pdf > 0.0).then_some(AreaSample { point, wi, pdf })
 }
 
@@ -207,7 +223,8 @@ mod tests {
             shape.intersect(&ray).map_or(0.0, |(t, sp)| area_pdf(shape.area(), &ray, t, sp.n))
         };
         let cfg = Chi2 { res: [40, 80], sub: 32, ..Chi2::default() };
-        let pv = sphere_test(cfg, |u| sample_area(&shape, shape.area(), p, u).map(|s| s.wi), pdf);
+        let light = AreaLight::new(0, &shape, 0, false);
+        let pv = sphere_test(cfg, |u| sample_area(&light, &shape, p, u).map(|s| s.wi), pdf);
         assert!(pv > Chi2::ALPHA, "p = {pv}");
         let mut i = 0u32;
         let wrong = |_u: [f64; 2]| loop {

@@ -119,7 +119,7 @@ impl SceneBuilder {
                         self.emitters.len() - 1
                     }
                 } as u32;
-                self.lights.push(AreaLight { shape: self.shapes.len() as u32, radiance, two_sided: e.two_sided, area: shape.area() });
+                self.lights.push(AreaLight::new(self.shapes.len() as u32, &shape, radiance, e.two_sided));
                 Some(self.lights.len() as u32 - 1)
             }
         };
@@ -227,7 +227,7 @@ impl Scene {
         let u = [u0, u[1]];
         match self.lights.get(i) {
             Some(light) => {
-                let s = sample_area(&self.shapes[light.shape as usize], light.area, p, u)?;
+                let s = sample_area(light, &self.shapes[light.shape as usize], p, u)?;
                 light.emits_towards(s.point.n, -s.wi).then_some(LightSample {
                     point: s.point.p,
                     n: s.point.n,
