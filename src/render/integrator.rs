@@ -101,7 +101,9 @@ impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
             counters.rays += 1;
             let Some(hit) = scene.bvh.intersect(&ray) else { break };
             depth += 1;
-            let wo = -ray.d.normalize();
+            // Not normalised: the Lambertian BRDF and the emitters only ask which side of
+            // the surface ω_o lies on. (A BRDF that depends on the angle needs it unit.)
+            let wo = -ray.d;
             let shape = hit.shape as usize;
             if let Some(li) = scene.light_of[shape] {
                 let light = &scene.lights[li as usize];
