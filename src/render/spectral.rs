@@ -4,7 +4,7 @@
 //! file binds them to fixed-size arrays the integrator multiplies along a path.
 
 use crate::spectrum::hero::HERO_COUNT;
-use crate::spectrum::{BoxBins, HeroSample, Spectrum, WavelengthSampler, bins};
+use crate::spectrum::{BoxBins, HeroSample, IndexedSpectrum, Spectrum, WavelengthSampler, bins};
 
 /// The spectral representation of a render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,8 +36,8 @@ impl Representation {
 pub enum Lookup<const N: usize> {
     /// Bin averages (1/Δ) ∫_bin S dλ.
     Bins([f64; N]),
-    /// The spectrum itself.
-    Points(Spectrum),
+    /// The spectrum, indexed for evaluation at each path's wavelengths.
+    Points(IndexedSpectrum),
 }
 
 /// The wavelengths of one path.
@@ -53,9 +53,10 @@ pub enum PathLambdas {
 #[derive(Clone, Debug)]
 pub struct SpectralSetup<const N: usize, const K: usize> {
     repr: Representation,
-    responses: [Spectrum; K],
     /// ∫_bin_i r_k dλ (bins only).
     bin_weights: Vec<[f64; K]>,
+    /// The responses indexed for evaluation at each path's wavelengths (hero only).
+    indexed: Vec<IndexedSpectrum>,
 }
 
 impl<const N: usize, const K: usize> SpectralSetup<N, K> {
@@ -63,11 +64,11 @@ impl<const N: usize, const K: usize> SpectralSetup<N, K> {
     /// N is not `repr.len()`: callers dispatch on the length first.
     pub fn new(repr: Representation, responses: [Spectrum; K]) -> Self {
         assert_eq!(repr.len(), N, "representation carries {} values, setup built for {N}", repr.len());
-        let bin_weights = match repr {
-            Representation::Bins(b) => b.weights(std::array::from_fn(|k| &responses[k])),
-            Representation::Hero(_) => Vec::new(),
+        let (bin_weights, indexed) = match repr {
+            Representation::Bins(b) => (b.weights(std::array::from_fn(|k| &responses[k])), Vec::new()),
+            Representation::Hero(_) => (Vec::new(), responses.into_iter().map(IndexedSpectrum::new).collect()),
         };
-        SpectralSetup { repr, responses, bin_weights }
+        SpectralSetup { repr, bin_weights, indexed }
     }
 
     /// The representation.
@@ -82,7 +83,7 @@ impl<const N: usize, const K: usize> SpectralSetup<N, K> {
                 let avg = b.averages(s);
                 Lookup::Bins(std::array::from_fn(|i| avg[i]))
             }
-            Representation::Hero(_) => Lookup::Points(s.clone()),
+            Representation::Hero(_) => Lookup::Points(IndexedSpectrum::new(s.clone())),
         }
     }
 
@@ -100,7 +101,7 @@ impl<const N: usize, const K: usize> SpectralSetup<N, K> {
         match (s, w) {
             (Lookup::Bins(v), _) => *v,
             (Lookup::Points(s), PathLambdas::Hero(h)) => std::array::from_fn(|j| s.eval(h.lambda[j])),
-            (Lookup::Points(s), PathLambdas::Bins) => unreachable!("bin setups prepare bin averages, not {s:?}"),
+            (Lookup::Points(s), PathLambdas::Bins) => unreachable!("bin setups prepare bin averages, not {:?}", s.spectrum()),
         }
     }
 
@@ -109,7 +110,7 @@ impl<const N: usize, const K: usize> SpectralSetup<N, K> {
     pub fn respond(&self, l: &[f64; N], w: &PathLambdas) -> ([f64; K], usize) {
         match w {
             PathLambdas::Bins => (bins::combine(l, &self.bin_weights), 0),
-            PathLambdas::Hero(h) => h.estimate(std::array::from_fn(|j| l[j]), std::array::from_fn(|k| &self.responses[k])),
+            PathLambdas::Hero(h) => h.estimate(std::array::from_fn(|j| l[j]), std::array::from_fn(|k| &self.indexed[k])),
         }
     }
 }

@@ -17,7 +17,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Nm, Spectrum};
+use super::{Nm, SpectralValue, Spectrum};
 
 /// Wavelengths carried per path.
 pub const HERO_COUNT: usize = 4;
@@ -116,7 +116,7 @@ impl HeroSample {
     /// The estimate (1/4) Σ_j values_j r_k(λ_j)/p_j of ∫ L r_k dλ for K response curves.
     /// A wavelength whose pdf is zero, or whose term is not finite, contributes zero; the
     /// second value counts them (a renderer adds that to its "unevaluable" counter).
-    pub fn estimate<const K: usize>(&self, values: [f64; HERO_COUNT], responses: [&Spectrum; K]) -> ([f64; K], usize) {
+    pub fn estimate<const K: usize, S: SpectralValue>(&self, values: [f64; HERO_COUNT], responses: [&S; K]) -> ([f64; K], usize) {
         let mut out = [0.0; K];
         let mut dropped = 0;
         for ((&v, &p), &l) in values.iter().zip(&self.pdf).zip(&self.lambda) {
@@ -126,7 +126,7 @@ impl HeroSample {
                 continue;
             }
             for (o, r) in out.iter_mut().zip(responses) {
-                *o += w * r.eval(l);
+                *o += w * r.at(l);
             }
         }
         (out, dropped)
