@@ -171,7 +171,7 @@ pub(crate) mod tests {
                 })
                 .collect();
         }
-        tris.into_iter().map(|p| Triangle { p }).collect()
+        tris.into_iter().map(|p| Triangle::new(p)).collect()
     }
 
     #[test]
@@ -260,7 +260,7 @@ pub(crate) mod tests {
         let mut faces = Vec::new();
         for (f, q) in quads.iter().enumerate() {
             for p in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-                shapes.push(Shape::Triangle(Triangle { p }));
+                shapes.push(Shape::Triangle(Triangle::new(p)));
                 faces.push(f);
             }
         }

@@ -314,7 +314,7 @@ mod strategy_tests {
         let lamp = Emitter { radiance: flat(10.0), two_sided: false };
         // Counter-clockwise seen from below, so the front faces −y.
         for p in [[q(0.35, 0.55), q(0.65, 0.55), q(0.65, 0.85)], [q(0.35, 0.55), q(0.65, 0.85), q(0.35, 0.85)]] {
-            b.shape("lamp", Shape::Triangle(Triangle { p }), m, Some(&lamp)).unwrap();
+            b.shape("lamp", Shape::Triangle(Triangle::new(p)), m, Some(&lamp)).unwrap();
         }
         if bulb {
             b.point_light("bulb", DVec3::new(0.3, 0.7, 0.4), flat(0.2)).unwrap();
@@ -440,7 +440,7 @@ mod point_light_tests {
         let m = b.material("floor", flat(0.5)).unwrap();
         let c = |x: f64, y: f64| DVec3::new(x, y, 0.0);
         for p in [[c(-10.0, -10.0), c(10.0, -10.0), c(10.0, 10.0)], [c(-10.0, -10.0), c(10.0, 10.0), c(-10.0, 10.0)]] {
-            b.shape("floor", Shape::Triangle(Triangle { p }), m, None).unwrap();
+            b.shape("floor", Shape::Triangle(Triangle::new(p)), m, None).unwrap();
         }
         let light = DVec3::new(0.4, -0.3, 1.0);
         b.point_light("bulb", light, flat(2.0)).unwrap();

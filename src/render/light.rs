@@ -42,20 +42,13 @@ pub struct AreaLight {
     pub two_sided: bool,
     /// The shape's area A (scene units²), kept since every light sample divides by it.
     pub area: f64,
-    /// A triangle's unit front normal, the same at every point of it, kept since every
-    /// light sample needs it (`None` for a sphere, whose normal varies).
-    pub normal: Option<DVec3>,
 }
 
 impl AreaLight {
     /// The light on `shape`, shape number `index` of the scene, emitting the scene's
     /// radiance spectrum number `radiance`.
     pub fn new(index: u32, shape: &Shape, radiance: u32, two_sided: bool) -> AreaLight {
-        let normal = match shape {
-            Shape::Triangle(t) => Some(t.normal()),
-            Shape::Sphere(_) => None,
-        };
-        AreaLight { shape: index, radiance, two_sided, area: shape.area(), normal }
+        AreaLight { shape: index, radiance, two_sided, area: shape.area() }
     }
 
     /// Whether the light emits towards `w` (pointing away from the surface) at a point with
@@ -80,10 +73,7 @@ pub struct AreaSample {
 /// in solid angle at `p`. `None` when the point is seen edge-on or coincides with `p` (zero
 /// contribution).
 pub fn sample_area(light: &AreaLight, shape: &Shape, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
-    let point = match (shape, light.normal) {
-        (Shape::Triangle(t), Some(n)) => SurfacePoint { p: t.sample(u), n },
-        _ => shape.sample(u),
-    };
+    let point = shape.sample(u);
     let d = point.p.p - p;
     let dist2 = d.length_squared();
     let wi = d / dist2.sqrt();
@@ -217,7 +207,7 @@ mod tests {
     #[test]
     fn triangle_light_sampling_passes_chi_square() {
         let p = DVec3::new(0.1, -0.2, 0.0);
-        let shape = Shape::Triangle(Triangle { p: [DVec3::new(-1.0, -1.0, 1.0), DVec3::new(1.0, -1.0, 1.5), DVec3::new(0.0, 1.0, 0.8)] });
+        let shape = Shape::Triangle(Triangle::new([DVec3::new(-1.0, -1.0, 1.0), DVec3::new(1.0, -1.0, 1.5), DVec3::new(0.0, 1.0, 0.8)]));
         let pdf = |w: DVec3| {
             let ray = Ray::new(p, w);
             shape.intersect(&ray).map_or(0.0, |(t, sp)| area_pdf(shape.area(), &ray, t, sp.n))

@@ -34,7 +34,7 @@ pub fn load_obj(path: &Path) -> anyhow::Result<Vec<MeshObject>> {
                 .mesh
                 .indices
                 .chunks_exact(3)
-                .map(|t| Ok(Triangle { p: [vertex(t[0])?, vertex(t[1])?, vertex(t[2])?] }))
+                .map(|t| Ok(Triangle::new([vertex(t[0])?, vertex(t[1])?, vertex(t[2])?])))
                 .collect::<anyhow::Result<Vec<_>>>()?;
             Ok(MeshObject { name: m.name, triangles })
         })

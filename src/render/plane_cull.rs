@@ -96,7 +96,7 @@ mod tests {
             let scale = [1e-3, 1.0, 1e5][i % 3];
             let off = DVec3::splat([0.0, 1.0, -1e3][i / 3 % 3] * scale);
             let mut v = || DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * scale + off;
-            let tri = Triangle { p: [v(), v(), v()] };
+            let tri = Triangle::new([v(), v(), v()]);
             let slab = PlaneSlab::new(&tri);
             let o = v();
             let target = tri.point([0.3, 0.3, 0.4]).p;

@@ -277,7 +277,7 @@ mod tests {
         let e = b.material("wall", flat(80.0)).unwrap_err();
         assert!(e.to_string().contains("wall") && e.to_string().contains("percent"));
         let m = b.material("white", flat(0.5)).unwrap();
-        let line = Shape::Triangle(Triangle { p: [DVec3::ZERO, DVec3::X, DVec3::X * 2.0] });
+        let line = Shape::Triangle(Triangle::new([DVec3::ZERO, DVec3::X, DVec3::X * 2.0]));
         assert!(matches!(b.shape("quad 3", line, m, None), Err(SceneError::Degenerate { .. })));
         let ball = Shape::Sphere(Sphere { center: DVec3::ZERO, radius: 1.0 });
         let bad = Emitter { radiance: flat(-1.0), two_sided: false };

@@ -10,6 +10,9 @@ use super::ray::{ErrorPoint, Ray, difference_of_products, gamma};
 pub struct Triangle {
     /// The vertices, counter-clockwise seen from the front.
     pub p: [DVec3; 3],
+    /// The unit front normal, kept since every hit and every light sample on the triangle
+    /// needs it (NaN for a degenerate triangle, which nothing hits or samples).
+    n: DVec3,
 }
 
 /// Where a ray meets a triangle: barycentrics (b0, b1, b2) of p0, p1, p2 and the ray
@@ -77,6 +80,11 @@ fn edge(a: f64, b: f64, c: f64, d: f64) -> f64 {
 }
 
 impl Triangle {
+    /// The triangle with vertices `p`.
+    pub fn new(p: [DVec3; 3]) -> Triangle {
+        Triangle { p, n: (p[1] - p[0]).cross(p[2] - p[0]).normalize() }
+    }
+
     /// |(p1−p0)×(p2−p0)| / 2.
     pub fn area(&self) -> f64 {
         0.5 * (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).length()
@@ -84,7 +92,7 @@ impl Triangle {
 
     /// The unit normal of the front side.
     pub fn normal(&self) -> DVec3 {
-        (self.p[1] - self.p[0]).cross(self.p[2] - self.p[0]).normalize()
+        self.n
     }
 
     /// The point with barycentrics `b` and its error bound, γ₇ Σ|bᵢ pᵢ| (pbrt-v4 eq. 6.30).
@@ -164,7 +172,7 @@ mod tests {
     use super::*;
 
     fn tri() -> Triangle {
-        Triangle { p: [DVec3::ZERO, DVec3::X, DVec3::Y] }
+        Triangle::new([DVec3::ZERO, DVec3::X, DVec3::Y])
     }
 
     #[test]
@@ -182,7 +190,7 @@ mod tests {
 
     #[test]
     fn degenerate_triangles_are_never_hit() {
-        let t = Triangle { p: [DVec3::ZERO, DVec3::X, DVec3::X * 2.0] };
+        let t = Triangle::new([DVec3::ZERO, DVec3::X, DVec3::X * 2.0]);
         assert!(t.intersect(&Ray::new(DVec3::new(0.5, 0.0, 1.0), -DVec3::Z)).is_none());
     }
 

@@ -258,7 +258,7 @@ pub fn build_scene(p: &RenderParams, dir: &Path) -> anyhow::Result<Scene> {
     let mut meshes: BTreeMap<&str, Vec<crate::render::mesh::MeshObject>> = BTreeMap::new();
     for o in &p.objects {
         let mat = transform_matrix(&o.transform, p.metres_per_unit);
-        let tri = |v: [[f64; 3]; 3]| Shape::Triangle(Triangle { p: v.map(|x| mat.transform_point3(DVec3::from(x))) });
+        let tri = |v: [[f64; 3]; 3]| Shape::Triangle(Triangle::new(v.map(|x| mat.transform_point3(DVec3::from(x)))));
         let shapes: Vec<Shape> = match &o.shape {
             ShapeSpec::Triangle { vertices } => vec![tri(*vertices)],
             ShapeSpec::Quad { vertices: [a, b2, c, d] } => vec![tri([*a, *b2, *c]), tri([*a, *c, *d])],
