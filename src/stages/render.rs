@@ -320,7 +320,8 @@ impl Stage for RenderStage {
     fn version(&self) -> u32 {
         // 2: writes the report figures under report/.
         // 3: one Sobol set per bounce and hashed roulette: other sample points, other pixels.
-        3
+        // 4: the concentric map's own sin/cos polynomials: pixels differ in the last digits.
+        4
     }
 
     fn params(&self) -> serde_json::Value {
