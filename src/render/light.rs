@@ -69,16 +69,16 @@ pub struct AreaSample {
     pub pdf: f64,
 }
 
-/// Samples a point on `light`'s shape `shape` uniformly by area and expresses its density
+/// Samples a point on `shape` (of area `area`) uniformly by area and expresses its density
 /// in solid angle at `p`. `None` when the point is seen edge-on or coincides with `p` (zero
 /// contribution).
-pub fn sample_area(light: &AreaLight, shape: &Shape, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
+pub fn sample_area(shape: &Shape, area: f64, p: DVec3, u: [f64; 2]) -> Option<AreaSample> {
     let point = shape.sample(u);
     let d = point.p.p - p;
     let dist2 = d.length_squared();
     let wi = d / dist2.sqrt();
     let cos_l = point.n.dot(wi).abs();
-    let pdf = dist2 / (cos_l * light.area);
+    let pdf = dist2 / (cos_l * area);
     (pdf.is_finite() && pdf > 0.0).then_some(AreaSample { point, wi, pdf })
 }
 
@@ -213,8 +213,7 @@ mod tests {
             shape.intersect(&ray).map_or(0.0, |(t, sp)| area_pdf(shape.area(), &ray, t, sp.n))
         };
         let cfg = Chi2 { res: [40, 80], sub: 32, ..Chi2::default() };
-        let light = AreaLight::new(0, &shape, 0, false);
-        let pv = sphere_test(cfg, |u| sample_area(&light, &shape, p, u).map(|s| s.wi), pdf);
+        let pv = sphere_test(cfg, |u| sample_area(&shape, shape.area(), p, u).map(|s| s.wi), pdf);
         assert!(pv > Chi2::ALPHA, "p = {pv}");
         let mut i = 0u32;
         let wrong = |_u: [f64; 2]| loop {

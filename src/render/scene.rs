@@ -227,7 +227,7 @@ impl Scene {
         let u = [u0, u[1]];
         match self.lights.get(i) {
             Some(light) => {
-                let s = sample_area(light, &self.shapes[light.shape as usize], p, u)?;
+                let s = sample_area(&self.shapes[light.shape as usize], light.area, p, u)?;
                 light.emits_towards(s.point.n, -s.wi).then_some(LightSample {
                     point: s.point.p,
                     n: s.point.n,

@@ -45,12 +45,10 @@ pub struct IndexedSpectrum {
 impl IndexedSpectrum {
     /// Indexes `spectrum`.
     pub fn new(spectrum: Spectrum) -> IndexedSpectrum {
-        let w = spectrum.wavelengths();
         let (lo, hi) = spectrum.range();
-        let cells = w.len();
+        let cells = spectrum.wavelengths().len();
         let cells_per_nm = cells as f64 / (hi - lo);
-        let segment = |x: Nm| w.partition_point(|&s| s <= x).clamp(1, w.len() - 1) - 1;
-        let start = (0..cells).map(|c| segment(lo + c.saturating_sub(1) as f64 / cells_per_nm) as u32).collect();
+        let start = (0..cells).map(|c| spectrum.segment(lo + c.saturating_sub(1) as f64 / cells_per_nm) as u32).collect();
         IndexedSpectrum { spectrum, lo, cells_per_nm, start }
     }
 

@@ -131,12 +131,17 @@ impl Spectrum {
                 Outside::Hold => self.values[self.values.len() - 1],
             };
         }
-        // Index of the first sample strictly above lambda, clamped so [i-1, i] brackets it.
-        let i = self.wavelengths.partition_point(|&w| w <= lambda).clamp(1, self.wavelengths.len() - 1);
+        let i = self.segment(lambda) + 1;
         let (w0, w1) = (self.wavelengths[i - 1], self.wavelengths[i]);
         let (v0, v1) = (self.values[i - 1], self.values[i]);
         let t = (lambda - w0) / (w1 - w0);
         v0 + t * (v1 - v0)
+    }
+
+    /// The segment [s, s+1] of the table that `eval` interpolates in at `lambda`: the one
+    /// whose left sample is the last at or below `lambda`, clamped to the table's segments.
+    pub(crate) fn segment(&self, lambda: Nm) -> usize {
+        self.wavelengths.partition_point(|&w| w <= lambda).clamp(1, self.wavelengths.len() - 1) - 1
     }
 
     /// [`Spectrum::eval`] for a non-decreasing sequence of wavelengths: `cursor` (start it
