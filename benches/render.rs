@@ -16,7 +16,8 @@
 //! above and whose per-pixel relative error, about 1.5%, barely disturbs the denominator)
 //! by default. The reference takes
 //! minutes and is kept in `target/bench-reference/`, named by a hash of the scene, the
-//! representation, the resolution and its sample count; delete the folder to recompute it.
+//! representation, the resolution, its sample count and the render stage's code version
+//! (`stages::render::VERSION`, raised whenever the code gives other pixels).
 //!
 //! Environment: `BENCH_SPP` (default 1024), `BENCH_REF_SPP` (4096), `BENCH_RES` (256),
 //! `BENCH_REPR` (`bins`, `hero` or `all`, the default).
@@ -68,7 +69,7 @@ fn render(p: &RenderParams, spectral: &SpectralSpec, spp: u32, seed: u32) -> (Im
 
 /// The converged reference, from `target/bench-reference/` or rendered and stored there.
 fn reference(p: &RenderParams, spectral: &SpectralSpec, spp: u32) -> Image {
-    let what = serde_json::json!({ "params": p, "spectral": format!("{spectral:?}"), "spp": spp });
+    let what = serde_json::json!({ "params": p, "spectral": format!("{spectral:?}"), "spp": spp, "render_version": photomatch::stages::render::VERSION });
     let name = blake3::hash(what.to_string().as_bytes()).to_hex()[..16].to_string();
     let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/target/bench-reference"));
     let path = dir.join(format!("cornell-{name}.json"));

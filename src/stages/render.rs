@@ -93,6 +93,14 @@ pub struct RenderParams {
     pub render: RenderSection,
 }
 
+/// The render stage's code version, raised whenever the same parameters would give other
+/// pixels, so that renders cached by older code are not served (the render benchmark keys
+/// its converged references by it too):
+/// 2: writes the report figures under report/.
+/// 3: one Sobol set per bounce and hashed roulette: other sample points, other pixels.
+/// 4: the concentric map's own sin/cos polynomials: pixels differ in the last digits.
+pub const VERSION: u32 = 4;
+
 /// The render stage.
 pub struct RenderStage {
     /// Parameters (the key).
@@ -318,10 +326,7 @@ impl Stage for RenderStage {
     }
 
     fn version(&self) -> u32 {
-        // 2: writes the report figures under report/.
-        // 3: one Sobol set per bounce and hashed roulette: other sample points, other pixels.
-        // 4: the concentric map's own sin/cos polynomials: pixels differ in the last digits.
-        4
+        VERSION
     }
 
     fn params(&self) -> serde_json::Value {
