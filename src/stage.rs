@@ -34,6 +34,42 @@ pub trait Stage: Send + Sync {
 
     /// Does the work: read inputs from `ctx`, write outputs into `ctx.out_dir()`.
     fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()>;
+
+    /// Whether the stage still runs when some of its inputs failed or were skipped. Such a
+    /// stage runs once every input has ended; a failed input is absent from
+    /// [`StageContext::inputs`] and present in [`StageContext::failed_inputs`] with why. The
+    /// report uses this to show what failed; every other stage is skipped instead.
+    fn tolerates_failed_inputs(&self) -> bool {
+        false
+    }
+}
+
+/// Why an input of a stage that [tolerates failed inputs](Stage::tolerates_failed_inputs)
+/// has no outputs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputFailure {
+    /// The input stage failed.
+    Failed {
+        /// Its error message.
+        error: String,
+        /// Its failure log, when one was written.
+        log: Option<PathBuf>,
+    },
+    /// The input stage did not run because a stage it depends on failed.
+    Skipped {
+        /// The label of that failed stage.
+        because: String,
+    },
+}
+
+impl std::fmt::Display for InputFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            InputFailure::Failed { error, .. } => write!(f, "failed: {error}"),
+            InputFailure::Skipped { because } => write!(f, "skipped because {because} failed"),
+        }
+    }
 }
 
 /// A finished stage's outputs, as a later stage sees them.
@@ -66,6 +102,7 @@ impl Artifact {
 /// for metadata and a way to show progress.
 pub struct StageContext {
     inputs: BTreeMap<String, Artifact>,
+    failed: BTreeMap<String, InputFailure>,
     out_dir: PathBuf,
     meta: serde_json::Map<String, serde_json::Value>,
     progress: indicatif::ProgressBar,
@@ -75,15 +112,30 @@ impl StageContext {
     /// A context with the given inputs writing into `out_dir` (which must exist and be
     /// empty). The executor makes these; tests may too.
     pub fn new(inputs: BTreeMap<String, Artifact>, out_dir: PathBuf, progress: indicatif::ProgressBar) -> Self {
-        StageContext { inputs, out_dir, meta: serde_json::Map::new(), progress }
+        StageContext { inputs, failed: BTreeMap::new(), out_dir, meta: serde_json::Map::new(), progress }
+    }
+
+    /// The same context, with inputs that failed or were skipped, by role (only for a stage
+    /// that [tolerates failed inputs](Stage::tolerates_failed_inputs)).
+    pub fn with_failed_inputs(self, failed: BTreeMap<String, InputFailure>) -> Self {
+        StageContext { failed, ..self }
     }
 
     /// The outputs of the upstream stage bound to `role` when the plan was made.
     pub fn input(&self, role: &str) -> anyhow::Result<&Artifact> {
+        if let Some(failure) = self.failed.get(role) {
+            anyhow::bail!("input {role:?} has no outputs: it {failure}");
+        }
         self.inputs.get(role).with_context(|| format!("stage has no input with role {role:?}"))
     }
 
-    /// Every input, by role.
+    /// The inputs that failed or were skipped, by role; empty unless the stage
+    /// [tolerates failed inputs](Stage::tolerates_failed_inputs).
+    pub fn failed_inputs(&self) -> &BTreeMap<String, InputFailure> {
+        &self.failed
+    }
+
+    /// Every input that finished, by role.
     pub fn inputs(&self) -> &BTreeMap<String, Artifact> {
         &self.inputs
     }

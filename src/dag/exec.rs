@@ -8,6 +8,17 @@
 //! Failure isolation: a stage that fails (an error or a panic) stops its dependents; stages
 //! that do not depend on it still run. Its error goes to a log file in the cache.
 //!
+//! A stage that [tolerates failed inputs](crate::stage::Stage::tolerates_failed_inputs) (the
+//! report) is not stopped: it runs once all its inputs have ended, told which failed and
+//! why. Its key is then final: each failed or skipped input's key is replaced by a
+//! [`failure_marker`] of what the stage is told. Such a partial result is cached like any
+//! other, on purpose: its key covers which inputs failed and their error text, so it is
+//! served only to a run whose inputs fail in exactly the same way, where it is exactly what
+//! the stage would write again; a run where everything finishes has the ordinary key and
+//! never sees it (nor the other way round). Caching it also keeps one path for the CLI,
+//! which publishes reports from their records. It is never reused while an input is still
+//! to run, since that input may fail.
+//!
 //! Each input artifact a stage sees carries, besides the metadata its stage recorded,
 //! `photomatch.key` (the input's key) and `photomatch.seconds` (the wall time of its run).
 
@@ -20,11 +31,11 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use tracing_indicatif::span_ext::IndicatifSpanExt as _;
 
-use super::key::stage_key;
+use super::key::{failure_marker, stage_key};
 use super::plan::Node;
 use super::status::stale_reason;
 use crate::cache::{Cache, FileHash, Fingerprint, Hash, Record, StatCache};
-use crate::stage::{Artifact, StageContext};
+use crate::stage::{Artifact, InputFailure, StageContext};
 
 /// Metadata key the executor adds to every input artifact: the input's stage key (hex).
 pub const META_KEY: &str = "photomatch.key";
@@ -41,6 +52,17 @@ pub enum Force {
     All,
     /// Every stage of this kind.
     Kind(String),
+}
+
+impl Force {
+    /// Whether `node` is to rerun regardless of the cache.
+    fn covers(&self, node: &Node) -> bool {
+        match self {
+            Force::Nothing => false,
+            Force::All => true,
+            Force::Kind(k) => node.stage.kind() == k,
+        }
+    }
 }
 
 /// How to run a plan.
@@ -78,6 +100,26 @@ pub enum State {
     },
 }
 
+impl State {
+    /// What a stage that tolerates failed inputs is told about an input in this state.
+    fn failure(&self) -> Option<InputFailure> {
+        match self {
+            State::Failed { error, log } => Some(InputFailure::Failed { error: error.clone(), log: log.clone() }),
+            State::Skipped { because } => Some(InputFailure::Skipped { because: because.clone() }),
+            _ => None,
+        }
+    }
+}
+
+impl From<InputFailure> for State {
+    fn from(f: InputFailure) -> Self {
+        match f {
+            InputFailure::Failed { error, log } => State::Failed { error, log },
+            InputFailure::Skipped { because } => State::Skipped { because },
+        }
+    }
+}
+
 /// One stage's outcome.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Outcome {
@@ -106,31 +148,59 @@ pub struct Keyed {
     pub inputs: Vec<(String, Hash)>,
 }
 
+impl Keyed {
+    /// `node`'s key with these files and inputs.
+    fn new(node: &Node, files: Vec<(PathBuf, Hash, Fingerprint)>, inputs: Vec<(String, Hash)>) -> Self {
+        let hashes: Vec<Hash> = files.iter().map(|f| f.1).collect();
+        let key = stage_key(node.stage.kind(), node.stage.version(), &node.stage.params(), &hashes, &inputs);
+        Keyed { key, files, inputs }
+    }
+}
+
 /// Computes every node's key in plan order (inputs before their dependents). A node whose
-/// files cannot be read, or whose input has no key, gets the error instead.
+/// files cannot be read, or whose input has no key, gets the error instead (a node that
+/// tolerates failed inputs has the input's failure marker in its key instead).
 pub fn keys(nodes: &[Node], stat: &mut StatCache) -> Vec<Result<Keyed, String>> {
-    let mut out: Vec<Result<Keyed, String>> = Vec::with_capacity(nodes.len());
+    let text = |f: InputFailure| match f {
+        InputFailure::Failed { error, .. } => error,
+        InputFailure::Skipped { because } => format!("upstream stage {because} has none"),
+    };
+    key_all(nodes, stat).into_iter().map(|k| k.map_err(text)).collect()
+}
+
+/// [`keys`], with each node that has no key given the state it ends in without running:
+/// failed (its files cannot be read) or skipped (an input has no key).
+fn key_all(nodes: &[Node], stat: &mut StatCache) -> Vec<Result<Keyed, InputFailure>> {
+    let mut out: Vec<Result<Keyed, InputFailure>> = Vec::with_capacity(nodes.len());
     for node in nodes {
         let keyed = (|| {
             let mut inputs = Vec::with_capacity(node.deps.len());
             for (role, id) in &node.deps {
                 match &out[id.0] {
                     Ok(k) => inputs.push((role.clone(), k.key)),
-                    Err(_) => return Err(format!("input `{role}` ({}) has no key", nodes[id.0].label)),
+                    Err(f) if node.stage.tolerates_failed_inputs() => inputs.push((role.clone(), failure_marker(None, f))),
+                    Err(f) => return Err(InputFailure::Skipped { because: culprit(&nodes[id.0].label, f) }),
                 }
             }
             let mut files = Vec::new();
             for path in node.stage.files() {
-                let (hash, stat) = stat.hash(&path).map_err(|e| format!("{e:#}"))?;
+                let (hash, stat) = stat.hash(&path).map_err(|e| InputFailure::Failed { error: format!("{e:#}"), log: None })?;
                 files.push((path, hash, stat));
             }
-            let hashes: Vec<Hash> = files.iter().map(|f| f.1).collect();
-            let key = stage_key(node.stage.kind(), node.stage.version(), &node.stage.params(), &hashes, &inputs);
-            Ok(Keyed { key, files, inputs })
+            Ok(Keyed::new(node, files, inputs))
         })();
         out.push(keyed);
     }
     out
+}
+
+/// The failed stage a dependent of the stage `label`, which ended in `failure`, is skipped
+/// because of.
+fn culprit(label: &str, failure: &InputFailure) -> String {
+    match failure {
+        InputFailure::Failed { .. } => label.to_string(),
+        InputFailure::Skipped { because } => because.clone(),
+    }
 }
 
 /// Runs the plan: reuses finished stages, runs the rest (or, with `dry_run`, says why they
@@ -138,35 +208,31 @@ pub fn keys(nodes: &[Node], stat: &mut StatCache) -> Vec<Result<Keyed, String>> 
 pub fn run(nodes: &[Node], cache: &Cache, opts: &RunOptions) -> anyhow::Result<Vec<Outcome>> {
     let _shared = cache.shared()?;
     let mut stat = StatCache::load(&cache.stat_cache_path());
-    let keyed = keys(nodes, &mut stat);
+    let keyed = key_all(nodes, &mut stat);
     stat.save(&cache.stat_cache_path())?;
-    let forced = |node: &Node| match &opts.force {
-        Force::Nothing => false,
-        Force::All => true,
-        Force::Kind(k) => node.stage.kind() == k,
-    };
-    let mut outcomes: Vec<Outcome> = nodes
-        .iter()
-        .zip(&keyed)
-        .map(|(node, k)| {
-            let (key, state) = match k {
-                Err(e) => (None, State::Failed { error: e.clone(), log: None }),
-                Ok(k) if !forced(node) && cache.has_record(&k.key) => (Some(k.key), State::Cached),
-                Ok(k) => (Some(k.key), State::WouldRun(String::new())),
-            };
-            Outcome { label: node.label.clone(), kind: node.stage.kind().to_string(), key, state, seconds: 0.0 }
-        })
-        .collect();
-    // Failures known before running stop their dependents.
-    for i in 0..nodes.len() {
-        if let Some(because) = failed_input(nodes, &outcomes, i) {
-            outcomes[i].state = State::Skipped { because };
-        }
+    let forced = |node: &Node| opts.force.covers(node);
+    let mut outcomes: Vec<Outcome> = Vec::with_capacity(nodes.len());
+    for (node, k) in nodes.iter().zip(&keyed) {
+        // A stage that tolerates failed inputs is not reused while an input is to run: that
+        // input may fail, which changes its key.
+        let waits = node.stage.tolerates_failed_inputs() && node.deps.iter().any(|(_, id)| pending(&outcomes[id.0]));
+        let (key, state) = match k {
+            Err(f) => (None, State::from(f.clone())),
+            Ok(k) if !forced(node) && !waits && cache.has_record(&k.key) => (Some(k.key), State::Cached),
+            Ok(k) => (Some(k.key), State::WouldRun(String::new())),
+        };
+        outcomes.push(Outcome { label: node.label.clone(), kind: node.stage.kind().to_string(), key, state, seconds: 0.0 });
     }
     if opts.dry_run {
         for (i, o) in outcomes.iter_mut().enumerate() {
             if let (State::WouldRun(why), Ok(k)) = (&mut o.state, &keyed[i]) {
-                *why = if forced(&nodes[i]) { "forced".to_string() } else { stale_reason(cache, &nodes[i], k).to_string() };
+                *why = if forced(&nodes[i]) {
+                    "forced".to_string()
+                } else if cache.has_record(&k.key) {
+                    "reused unless an input that runs first fails".to_string()
+                } else {
+                    stale_reason(cache, &nodes[i], k).to_string()
+                };
             }
         }
         return Ok(outcomes);
@@ -175,18 +241,25 @@ pub fn run(nodes: &[Node], cache: &Cache, opts: &RunOptions) -> anyhow::Result<V
     Ok(outcomes)
 }
 
-/// The label of the first input of node `i` that failed or was skipped.
-fn failed_input(nodes: &[Node], outcomes: &[Outcome], i: usize) -> Option<String> {
-    nodes[i].deps.iter().find_map(|(_, id)| match &outcomes[id.0].state {
-        State::Failed { .. } => Some(outcomes[id.0].label.clone()),
-        State::Skipped { because } => Some(because.clone()),
-        _ => None,
-    })
+/// Whether the stage is still to run.
+fn pending(o: &Outcome) -> bool {
+    matches!(o.state, State::WouldRun(_))
+}
+
+/// The key and failed inputs of a node whose inputs have all ended. Only a stage that
+/// tolerates failed inputs can have failed ones: each gets the failure marker of its state
+/// in place of its key, so the key is `k`'s only when every input finished.
+fn final_inputs(node: &Node, k: &Keyed, outcomes: &[Outcome]) -> (Keyed, BTreeMap<String, InputFailure>) {
+    let failed: BTreeMap<String, InputFailure> = node.deps.iter().filter_map(|(role, id)| outcomes[id.0].state.failure().map(|f| (role.clone(), f))).collect();
+    if failed.is_empty() {
+        return (k.clone(), failed);
+    }
+    let inputs = node.deps.iter().zip(&k.inputs).map(|((role, id), (_, key))| (role.clone(), failed.get(role).map_or(*key, |f| failure_marker(outcomes[id.0].key, f)))).collect();
+    (Keyed::new(node, k.files.clone(), inputs), failed)
 }
 
 /// Runs every `WouldRun` node once its inputs are done.
-fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Keyed, String>], outcomes: &mut [Outcome]) -> anyhow::Result<()> {
-    let pending = |o: &Outcome| matches!(o.state, State::WouldRun(_));
+fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Keyed, InputFailure>], outcomes: &mut [Outcome]) -> anyhow::Result<()> {
     let mut waiting: Vec<usize> = nodes.iter().map(|n| n.deps.iter().filter(|(_, id)| pending(&outcomes[id.0])).count()).collect();
     let mut dependents: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
     for (i, n) in nodes.iter().enumerate() {
@@ -197,31 +270,35 @@ fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Key
     let mut left = outcomes.iter().filter(|o| pending(o)).count();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(opts.jobs.max(1)).thread_name(|i| format!("stage-{i}")).build().context("starting the worker threads")?;
     let (done_tx, done_rx) = mpsc::channel::<(usize, Result<(State, f64), String>)>();
-    let mut running: BTreeMap<usize, (tracing::Span, indicatif::ProgressBar)> = BTreeMap::new();
+    // Each running stage's span and progress bar (redrawn here), and its final key.
+    let mut running: BTreeMap<usize, (tracing::Span, indicatif::ProgressBar, Keyed)> = BTreeMap::new();
     pool.in_place_scope(|scope| {
-        let start = |i: usize, running: &mut BTreeMap<usize, (tracing::Span, indicatif::ProgressBar)>| {
+        // Starts node `i`, whose inputs have all ended, under its final key.
+        let start = |i: usize, outcomes: &mut [Outcome], running: &mut BTreeMap<usize, (tracing::Span, indicatif::ProgressBar, Keyed)>| {
             let node = &nodes[i];
             let Ok(k) = &keyed[i] else { unreachable!("only keyed nodes are pending") };
+            let (k, failed) = final_inputs(node, k, outcomes);
+            outcomes[i].key = Some(k.key);
             let span = tracing::info_span!("stage", label = %node.label, key = %k.key.short());
             let bar = indicatif::ProgressBar::hidden();
-            running.insert(i, (span.clone(), bar.clone()));
+            running.insert(i, (span.clone(), bar.clone(), k.clone()));
             let tx = done_tx.clone();
-            let force = opts.force != Force::Nothing;
+            let force = opts.force.covers(node);
             scope.spawn(move |_| {
-                let result = span.in_scope(|| run_one(node, nodes, k, keyed, cache, bar, force));
+                let result = span.in_scope(|| run_one(node, nodes, &k, failed, keyed, cache, bar, force));
                 tx.send((i, result)).ok();
             });
         };
         for i in 0..nodes.len() {
             if pending(&outcomes[i]) && waiting[i] == 0 {
-                start(i, &mut running);
+                start(i, outcomes, &mut running);
             }
         }
         while left > 0 {
             let (i, result) = match done_rx.recv_timeout(Duration::from_millis(100)) {
                 Ok(done) => done,
                 Err(mpsc::RecvTimeoutError::Timeout) => {
-                    for (span, bar) in running.values() {
+                    for (span, bar, _) in running.values() {
                         if let Some(len) = bar.length() {
                             span.pb_set_length(len);
                             span.pb_set_position(bar.position());
@@ -231,30 +308,37 @@ fn execute(nodes: &[Node], cache: &Cache, opts: &RunOptions, keyed: &[Result<Key
                 }
                 Err(mpsc::RecvTimeoutError::Disconnected) => break,
             };
-            running.remove(&i);
+            let (_, _, k) = running.remove(&i).expect("only running stages report");
             left -= 1;
             match result {
                 Ok((state, seconds)) => {
                     outcomes[i].state = state;
                     outcomes[i].seconds = seconds;
-                    for &d in &dependents[i] {
-                        waiting[d] -= 1;
-                        if waiting[d] == 0 && pending(&outcomes[d]) {
-                            start(d, &mut running);
-                        }
-                    }
                 }
                 Err(error) => {
-                    let log = keyed[i].as_ref().ok().and_then(|k| cache.write_log(&k.key, &failure_log(&nodes[i], k, &error)).ok());
+                    let log = cache.write_log(&k.key, &failure_log(&nodes[i], &k, &error)).ok();
                     tracing::error!("{} failed: {error}", nodes[i].label);
                     outcomes[i].state = State::Failed { error, log };
-                    // Everything downstream is skipped (and no longer waited for).
-                    let mut stack = dependents[i].clone();
-                    while let Some(d) = stack.pop() {
-                        if pending(&outcomes[d]) {
-                            outcomes[d].state = State::Skipped { because: nodes[i].label.clone() };
-                            left -= 1;
-                            stack.extend(&dependents[d]);
+                }
+            }
+            // Release the dependents of `i`. After a failure, everything downstream is
+            // skipped (and no longer waited for), except stages that tolerate failed
+            // inputs, which only stop waiting for the input that ended.
+            let failed = matches!(outcomes[i].state, State::Failed { .. });
+            let mut ended = vec![i];
+            while let Some(j) = ended.pop() {
+                for &d in &dependents[j] {
+                    if !pending(&outcomes[d]) {
+                        continue;
+                    }
+                    if failed && !nodes[d].stage.tolerates_failed_inputs() {
+                        outcomes[d].state = State::Skipped { because: nodes[i].label.clone() };
+                        left -= 1;
+                        ended.push(d);
+                    } else {
+                        waiting[d] -= 1;
+                        if waiting[d] == 0 {
+                            start(d, outcomes, &mut running);
                         }
                     }
                 }
@@ -279,7 +363,8 @@ fn failure_log(node: &Node, k: &Keyed, error: &str) -> String {
 }
 
 /// Runs one stage under its key's lock: inputs from the cache, outputs into it.
-fn run_one(node: &Node, nodes: &[Node], k: &Keyed, keyed: &[Result<Keyed, String>], cache: &Cache, bar: indicatif::ProgressBar, force: bool) -> Result<(State, f64), String> {
+#[allow(clippy::too_many_arguments)]
+fn run_one(node: &Node, nodes: &[Node], k: &Keyed, failed: BTreeMap<String, InputFailure>, keyed: &[Result<Keyed, InputFailure>], cache: &Cache, bar: indicatif::ProgressBar, force: bool) -> Result<(State, f64), String> {
     let started = Instant::now();
     let _lock = cache.lock(&k.key).map_err(|e| format!("{e:#}"))?;
     // Another process may have finished the same key while this one waited for the lock.
@@ -287,8 +372,8 @@ fn run_one(node: &Node, nodes: &[Node], k: &Keyed, keyed: &[Result<Keyed, String
         return Ok((State::Cached, 0.0));
     }
     let mut inputs = BTreeMap::new();
-    for (role, id) in &node.deps {
-        let Ok(up) = &keyed[id.0] else { unreachable!("a keyed node's inputs are keyed") };
+    for (role, id) in node.deps.iter().filter(|(role, _)| !failed.contains_key(role)) {
+        let Ok(up) = &keyed[id.0] else { unreachable!("a keyed node's inputs that did not fail are keyed") };
         let record = cache.record(&up.key).map_err(|e| format!("{e:#}"))?.ok_or_else(|| format!("input `{role}` ({}) has no record in the cache", nodes[id.0].label))?;
         let files = record.outputs.iter().map(|(name, h)| (name.clone(), cache.object_path(h))).collect();
         let mut meta = record.meta;
@@ -297,7 +382,7 @@ fn run_one(node: &Node, nodes: &[Node], k: &Keyed, keyed: &[Result<Keyed, String
         inputs.insert(role.clone(), Artifact { files, meta });
     }
     let work = cache.work_dir().map_err(|e| format!("{e:#}"))?;
-    let mut ctx = StageContext::new(inputs, work.path().to_path_buf(), bar);
+    let mut ctx = StageContext::new(inputs, work.path().to_path_buf(), bar).with_failed_inputs(failed);
     tracing::info!("running");
     match std::panic::catch_unwind(AssertUnwindSafe(|| node.stage.run(&mut ctx))) {
         Ok(Ok(())) => {}
@@ -341,23 +426,28 @@ fn run_one(node: &Node, nodes: &[Node], k: &Keyed, keyed: &[Result<Keyed, String
 
 #[cfg(test)]
 mod tests {
-    use std::sync::Arc;
+    use std::collections::BTreeSet;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::{Arc, Mutex};
 
     use super::*;
     use crate::dag::{PlanBuilder, status};
 
-    /// Writes `out.txt` = its text + its files' contents + its inputs' `out.txt`, in order;
-    /// counts its runs; fails when the text is "fail".
+    /// Writes `out.txt` = its text + its files' contents + its inputs' `out.txt`, in order,
+    /// + `[role failure]` for each failed input (when `tolerant`); counts its runs; fails
+    /// when the text is "fail" or is in `broken` (a failure the key does not see, like a
+    /// full disk).
     struct Concat {
         text: String,
         files: Vec<PathBuf>,
         runs: Arc<AtomicUsize>,
+        tolerant: bool,
+        broken: Arc<Mutex<BTreeSet<String>>>,
     }
 
     impl crate::stage::Stage for Concat {
         fn kind(&self) -> &'static str {
-            "concat"
+            if self.tolerant { "gather" } else { "concat" }
         }
         fn version(&self) -> u32 {
             1
@@ -370,7 +460,7 @@ mod tests {
         }
         fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
             self.runs.fetch_add(1, Ordering::SeqCst);
-            anyhow::ensure!(self.text != "fail", "asked to fail");
+            anyhow::ensure!(self.text != "fail" && !self.broken.lock().unwrap().contains(&self.text), "asked to fail");
             let mut out = self.text.clone();
             for f in &self.files {
                 out += &std::fs::read_to_string(f)?;
@@ -378,10 +468,16 @@ mod tests {
             for a in ctx.inputs().values() {
                 out += &std::fs::read_to_string(a.file("out.txt")?)?;
             }
+            for (role, failure) in ctx.failed_inputs() {
+                out += &format!("[{role} {failure}]");
+            }
             std::fs::write(ctx.out_dir().join("out.txt"), out)?;
             ctx.set_meta("length", ctx.inputs().len());
             ctx.set_meta("threads", rayon::current_num_threads());
             Ok(())
+        }
+        fn tolerates_failed_inputs(&self) -> bool {
+            self.tolerant
         }
     }
 
@@ -390,6 +486,7 @@ mod tests {
         cache: Cache,
         input: PathBuf,
         runs: Arc<AtomicUsize>,
+        broken: Arc<Mutex<BTreeSet<String>>>,
     }
 
     fn fixture() -> Fixture {
@@ -397,12 +494,28 @@ mod tests {
         let cache = Cache::open(dir.path().join("cache")).unwrap();
         let input = dir.path().join("input.txt");
         std::fs::write(&input, "data").unwrap();
-        Fixture { _dir: dir, cache, input, runs: Arc::default() }
+        Fixture { _dir: dir, cache, input, runs: Arc::default(), broken: Arc::default() }
     }
 
     impl Fixture {
         fn stage(&self, text: &str, files: bool) -> Box<dyn crate::stage::Stage> {
-            Box::new(Concat { text: text.into(), files: if files { vec![self.input.clone()] } else { vec![] }, runs: self.runs.clone() })
+            Box::new(Concat { text: text.into(), files: if files { vec![self.input.clone()] } else { vec![] }, runs: self.runs.clone(), tolerant: false, broken: self.broken.clone() })
+        }
+
+        /// A stage of kind `gather` that tolerates failed inputs.
+        fn gather(&self, text: &str) -> Box<dyn crate::stage::Stage> {
+            Box::new(Concat { text: text.into(), files: vec![], runs: self.runs.clone(), tolerant: true, broken: self.broken.clone() })
+        }
+
+        /// The `out.txt` of the finished stage `o`.
+        fn out(&self, o: &Outcome) -> String {
+            let rec = self.cache.record(&o.key.unwrap()).unwrap().unwrap();
+            std::fs::read_to_string(self.cache.object_path(&rec.outputs["out.txt"])).unwrap()
+        }
+
+        /// Each node's key as computed before anything runs.
+        fn planned_keys(&self, nodes: &[Node]) -> Vec<Option<Hash>> {
+            keys(nodes, &mut StatCache::load(&self.cache.stat_cache_path())).into_iter().map(|k| k.ok().map(|k| k.key)).collect()
         }
 
         /// a(file) → b, a → c(text `c`); d independent.
@@ -490,6 +603,76 @@ mod tests {
         assert!(std::fs::read_to_string(log.as_ref().unwrap()).unwrap().contains("asked to fail"));
         assert_eq!(o[2].state, State::Skipped { because: "e/bad".into() });
         assert!(!f.cache.has_record(&o[0].key.unwrap()), "a failed stage leaves no record");
+    }
+
+    /// bad (fails) → after; free; gather (tolerates failures) reads all three.
+    fn partial_plan(f: &Fixture, bad: &str) -> Vec<Node> {
+        let mut p = PlanBuilder::default();
+        let bad = p.add("e/bad", f.stage(bad, false), vec![]);
+        let after = p.add("e/after", f.stage("x", false), vec![("bad", bad)]);
+        let free = p.add("e/free", f.stage("z", false), vec![]);
+        p.add("e/gather", f.gather("r"), vec![("bad", bad), ("after", after), ("free", free)]);
+        p.into_nodes()
+    }
+
+    #[test]
+    fn a_stage_that_tolerates_failed_inputs_runs_after_them_told_why() {
+        let f = fixture();
+        let nodes = partial_plan(&f, "fail");
+        let o = f.run(&nodes, Force::Nothing);
+        assert_eq!(states(&o), ["failed", "skipped", "ran", "ran"]);
+        assert_eq!(f.out(&o[3]), "rz[after skipped because e/bad failed][bad failed: asked to fail]");
+        let planned = f.planned_keys(&nodes);
+        assert_ne!(o[3].key, planned[3], "the partial result has its own key");
+        assert_eq!(o[3].key, f.cache.label("e/gather"));
+
+        // The same failure again: the partial result is reused.
+        f.runs();
+        assert_eq!(states(&f.run(&nodes, Force::Nothing)), ["failed", "skipped", "cached", "cached"]);
+        assert_eq!(f.runs(), 1, "only the failed stage ran again");
+
+        // Fixed: the ordinary key, never the partial result.
+        let fixed = partial_plan(&f, "a");
+        let o2 = f.run(&fixed, Force::Nothing);
+        assert_eq!(states(&o2), ["ran", "ran", "cached", "ran"]);
+        assert_eq!(f.out(&o2[3]), "rxaaz");
+        assert_eq!(o2[3].key, f.planned_keys(&fixed)[3]);
+        assert_ne!(o2[3].key, o[3].key);
+    }
+
+    #[test]
+    fn a_tolerant_stage_is_not_reused_while_an_input_that_may_fail_runs() {
+        let f = fixture();
+        let nodes = partial_plan(&f, "a");
+        assert_eq!(states(&f.run(&nodes, Force::Nothing)), ["ran"; 4]);
+        let dry = run(&nodes, &f.cache, &RunOptions { jobs: 1, force: Force::Kind("concat".into()), dry_run: true }).unwrap();
+        assert_eq!(dry[3].state, State::WouldRun("reused unless an input that runs first fails".into()));
+        f.broken.lock().unwrap().insert("z".into());
+        let o = f.run(&nodes, Force::Kind("concat".into()));
+        assert_eq!(states(&o), ["ran", "ran", "failed", "ran"]);
+        assert_eq!(f.out(&o[3]), "rxaa[free failed: asked to fail]");
+        f.broken.lock().unwrap().clear();
+        let o = f.run(&nodes, Force::Kind("concat".into()));
+        assert_eq!(states(&o), ["ran", "ran", "ran", "cached"], "inputs that finish as before: the full result again");
+        assert_eq!(f.out(&o[3]), "rxaaz");
+    }
+
+    #[test]
+    fn a_tolerant_stage_sees_failures_found_before_running_under_a_key_status_agrees_with() {
+        let f = fixture();
+        let mut p = PlanBuilder::default();
+        let a = p.add("e/a", f.stage("a", true), vec![]);
+        let b = p.add("e/b", f.stage("b", false), vec![("a", a)]);
+        p.add("e/gather", f.gather("r"), vec![("a", a), ("b", b)]);
+        let nodes = p.into_nodes();
+        std::fs::remove_file(&f.input).unwrap();
+        let o = f.run(&nodes, Force::Nothing);
+        assert_eq!(states(&o), ["failed", "skipped", "ran"]);
+        let out = f.out(&o[2]);
+        assert!(out.starts_with("r[a failed: ") && out.ends_with("][b skipped because e/a failed]"), "{out}");
+        assert!(out.contains(&f.input.display().to_string()), "{out}");
+        assert_eq!(status(&nodes, &f.cache)[2].state, crate::dag::StatusState::UpToDate);
+        assert_eq!(states(&f.run(&nodes, Force::Nothing)), ["failed", "skipped", "cached"]);
     }
 
     #[test]

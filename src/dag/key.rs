@@ -8,13 +8,21 @@
 //! keys sorted, no whitespace, numbers as serde_json prints them (shortest round-trip form),
 //! which is the same on every machine. Files enter by content only, not by path, so a
 //! checkout in another directory gives the same keys.
+//!
+//! A stage that tolerates failed inputs (the report) has, in place of a failed or skipped
+//! input's key, that input's [`failure_marker`]: a hash of what the stage is told about the
+//! failure. So its key covers which inputs failed and how, and the key of a run where every
+//! input finished (which has no marker) is the ordinary one.
 
 use serde_json::Value;
 
 use crate::cache::Hash;
+use crate::stage::InputFailure;
 
 /// Domain separation: bump to invalidate every key (a change in how keys are formed).
 const KEY_SCHEME: &str = "photomatch-stage-key-1";
+/// Domain separation of failure markers from stage keys.
+const FAILURE_SCHEME: &str = "photomatch-failed-input-1";
 
 /// Writes `v` as canonical JSON: sorted object keys, no whitespace.
 pub fn canonical_json(v: &Value) -> String {
@@ -63,6 +71,20 @@ pub fn stage_key(kind: &str, version: u32, params: &Value, files: &[Hash], input
         "files": files.iter().map(Hash::to_hex).collect::<Vec<_>>(),
         "inputs": inputs.iter().map(|(role, key)| [role.clone(), key.to_hex()]).collect::<Vec<_>>(),
     });
+    Hash::of(canonical_json(&doc).as_bytes())
+}
+
+/// What stands for a failed or skipped input in the key of a stage that tolerates failed
+/// inputs: blake3 of {scheme, the input's key (`None` when even that could not be computed),
+/// `failed: error text` or `skipped: label of the failed stage`}. The log path is left out:
+/// it follows from the input's key and the cache's place, and a moved cache must not
+/// change keys.
+pub fn failure_marker(input_key: Option<Hash>, failure: &InputFailure) -> Hash {
+    let what = match failure {
+        InputFailure::Failed { error, log: _ } => serde_json::json!({ "failed": error }),
+        InputFailure::Skipped { because } => serde_json::json!({ "skipped": because }),
+    };
+    let doc = serde_json::json!({ "scheme": FAILURE_SCHEME, "key": input_key.map(|k| k.to_hex()), "failure": what });
     Hash::of(canonical_json(&doc).as_bytes())
 }
 
@@ -128,6 +150,19 @@ mod tests {
         assert_eq!(k.short(), KEY_RENDER_SPP16.to_string());
     }
     const KEY_RENDER_SPP16: &str = "ad6ea291d9fd";
+
+    #[test]
+    fn a_failure_marker_covers_the_key_the_kind_of_failure_and_its_text_but_not_the_log() {
+        let failed = |error: &str, log: Option<&str>| InputFailure::Failed { error: error.into(), log: log.map(Into::into) };
+        let k = Some(Hash::of(b"k"));
+        let base = failure_marker(k, &failed("no such file", Some("/cache/logs/ab/c.log")));
+        assert_eq!(base, failure_marker(k, &failed("no such file", Some("/elsewhere/logs/ab/c.log"))));
+        assert_ne!(base, failure_marker(k, &failed("no such file.", None)));
+        assert_ne!(base, failure_marker(Some(Hash::of(b"k2")), &failed("no such file", None)));
+        assert_ne!(base, failure_marker(None, &failed("no such file", None)));
+        assert_ne!(base, failure_marker(k, &InputFailure::Skipped { because: "no such file".into() }));
+        assert_ne!(failure_marker(k, &InputFailure::Skipped { because: "e/a".into() }), failure_marker(k, &InputFailure::Skipped { because: "e/b".into() }));
+    }
 
     #[test]
     fn first_difference_names_the_path() {
