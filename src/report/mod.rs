@@ -6,12 +6,19 @@
 //! result), the sweep table (one row per sweep point with the swept values and every
 //! scalar metric the variant's stages recorded), metrics (each stage's scalar metadata) and
 //! figures (files the stages contributed; see [`crate::stages::report`] for the convention).
+//!
+//! When stages failed, the report is still written: a box at the top says how many of the
+//! stages failed or were skipped and lists each failed stage with its error and log file
+//! and each skipped stage with the failed stage it waited for; the rest of the report shows
+//! the stages that finished, as usual.
 
 pub mod figure;
 
 use serde::Serialize;
 
 pub use figure::{Body, Figure};
+
+use crate::stage::InputFailure;
 
 /// Everything a report shows.
 #[derive(Debug, Clone, Serialize)]
@@ -22,6 +29,10 @@ pub struct ReportData {
     pub title: String,
     /// What the experiment is for.
     pub description: Option<String>,
+    /// `"2 of 9 stages failed, 1 skipped"` when some stage did not finish; see
+    /// [`incomplete`]. Absent when every stage finished.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub incomplete: Option<String>,
     /// One row per stage, in plan order.
     pub stages: Vec<StageRow>,
     /// The sweep, if any.
@@ -43,6 +54,22 @@ pub struct StageRow {
     pub seconds: f64,
     /// Scalar metadata the stage recorded (`name`, value as text).
     pub metrics: Vec<(String, String)>,
+    /// Why the stage has no result (it failed, or was skipped); absent when it finished.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<InputFailure>,
+}
+
+/// The headline of a report some of whose stages did not finish (`"2 of 9 stages failed"`,
+/// `"1 of 3 stages failed, 1 skipped"`), or `None` when all finished.
+pub fn incomplete(stages: &[StageRow]) -> Option<String> {
+    let count = |f: fn(&InputFailure) -> bool| stages.iter().filter(|s| s.failure.as_ref().is_some_and(f)).count();
+    let failed = count(|f| matches!(f, InputFailure::Failed { .. }));
+    let skipped = count(|f| matches!(f, InputFailure::Skipped { .. }));
+    match (failed, skipped) {
+        (0, 0) => None,
+        (_, 0) => Some(format!("{failed} of {} stages failed", stages.len())),
+        _ => Some(format!("{failed} of {} stages failed, {skipped} skipped", stages.len())),
+    }
 }
 
 /// The sweep, aggregated into one table.
@@ -78,7 +105,8 @@ mod tests {
             experiment: "demo".into(),
             title: "Demo <&>".into(),
             description: Some("what it is for".into()),
-            stages: vec![StageRow { label: "demo/load".into(), kind: "load".into(), key: "0123456789ab".into(), seconds: 0.25, metrics: vec![("rows".into(), "24".into())] }],
+            incomplete: None,
+            stages: vec![StageRow { label: "demo/load".into(), kind: "load".into(), key: "0123456789ab".into(), seconds: 0.25, metrics: vec![("rows".into(), "24".into())], failure: None }],
             sweep: Some(SweepTable { columns: vec!["spp".into(), "render.error".into()], rows: vec![vec!["4".into(), "0.5".into()]] }),
             figures: vec![Figure { name: "plot".into(), body: Body::Svg { markup: "<svg></svg>".into() } }],
         }
@@ -90,6 +118,24 @@ mod tests {
         assert!(html.contains("Demo &lt;&amp;&gt;"));
         assert!(html.contains("<svg></svg>"), "figures are inlined");
         assert!(!html.contains("src=\"http") && !html.contains("href=\"http"), "nothing is fetched");
+        insta::assert_snapshot!(html);
+    }
+
+    #[test]
+    fn a_partial_report_heads_with_what_failed_and_why_and_keeps_the_rest() {
+        let mut d = data();
+        let row = |label: &str, failure| StageRow { label: label.into(), kind: "render".into(), key: String::new(), seconds: 0.0, metrics: vec![], failure: Some(failure) };
+        d.stages.push(row("demo/render", InputFailure::Failed { error: "reading scene.obj: <no such file>".into(), log: Some("cache/logs/ab/cd.log".into()) }));
+        d.stages.push(row("demo/compare", InputFailure::Skipped { because: "demo/render".into() }));
+        assert_eq!(incomplete(&d.stages).as_deref(), Some("1 of 3 stages failed, 1 skipped"));
+        assert_eq!(incomplete(&d.stages[..2]).as_deref(), Some("1 of 2 stages failed"));
+        assert_eq!(incomplete(&d.stages[..1]), None);
+        d.incomplete = incomplete(&d.stages);
+        let html = render_html(&d).unwrap();
+        let top = html.find("1 of 3 stages failed, 1 skipped").expect("the headline");
+        assert!(top < html.find("<h2>Stages</h2>").unwrap(), "the failures come first");
+        assert!(html.contains("reading scene.obj: &lt;no such file&gt;"), "the error, escaped");
+        assert!(html.contains("<svg></svg>"), "what finished is still shown");
         insta::assert_snapshot!(html);
     }
 }

@@ -21,6 +21,10 @@
 //! The executor adds `photomatch.key` and `photomatch.seconds` to every input artifact's
 //! metadata (the input's stage key and the wall time of the run that made it); the report's
 //! stage table shows them.
+//!
+//! The report [tolerates failed inputs](Stage::tolerates_failed_inputs): when stages fail,
+//! it is still written, headed by what failed and why (see [`crate::report`]), with the
+//! figures and metrics of the stages that finished.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -30,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use super::PlannedVariant;
 use crate::dag::{META_KEY, META_SECONDS, NodeId, PlanBuilder};
 use crate::manifest::Experiment;
-use crate::report::{Figure, ReportData, StageRow, SweepTable, cell_text};
+use crate::report::{Figure, ReportData, StageRow, SweepTable, cell_text, incomplete};
 use crate::stage::{Artifact, Stage, StageContext};
 
 /// The report stage's parameters.
@@ -110,7 +114,8 @@ impl Stage for ReportStage {
     }
 
     fn version(&self) -> u32 {
-        1
+        // 2: failed and skipped stages are shown (and the page's styles changed).
+        2
     }
 
     fn params(&self) -> serde_json::Value {
@@ -121,6 +126,10 @@ impl Stage for ReportStage {
         self.includes.clone()
     }
 
+    fn tolerates_failed_inputs(&self) -> bool {
+        true
+    }
+
     fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
         let p = &self.params;
         let mut figures = Vec::new();
@@ -129,6 +138,10 @@ impl Stage for ReportStage {
         }
         let mut stages = Vec::with_capacity(p.stages.len());
         for (role, kind) in &p.stages {
+            if let Some(failure) = ctx.failed_inputs().get(role) {
+                stages.push(StageRow { label: role.clone(), kind: kind.clone(), key: String::new(), seconds: 0.0, metrics: Vec::new(), failure: Some(failure.clone()) });
+                continue;
+            }
             let input = ctx.input(role)?;
             for (name, path) in input.files.iter().filter(|(n, _)| n.starts_with("report/")) {
                 figures.extend(Figure::load(&format!("{role}: {name}"), name, path)?);
@@ -139,10 +152,11 @@ impl Stage for ReportStage {
                 key: input.meta.get(META_KEY).and_then(|k| k.as_str()).map_or_else(String::new, |k| k.chars().take(12).collect()),
                 seconds: input.meta.get(META_SECONDS).and_then(serde_json::Value::as_f64).unwrap_or(0.0),
                 metrics: metrics(input),
+                failure: None,
             });
         }
         let sweep = p.sweep.as_ref().map(|s| sweep_table(s, ctx.inputs()));
-        let data = ReportData { experiment: p.experiment.clone(), title: p.title.clone(), description: p.description.clone(), stages, sweep, figures };
+        let data = ReportData { experiment: p.experiment.clone(), title: p.title.clone(), description: p.description.clone(), incomplete: incomplete(&stages), stages, sweep, figures };
         std::fs::write(ctx.out_dir().join("report.html"), crate::report::render_html(&data)?)?;
         ctx.write_json("summary.json", &data)?;
         ctx.set_meta("figures", data.figures.len());
@@ -215,6 +229,63 @@ mod tests {
             ctx.set_meta("square", self.0 * self.0);
             Ok(())
         }
+    }
+
+    /// Fails with a message that needs escaping.
+    struct Failing;
+
+    impl Stage for Failing {
+        fn kind(&self) -> &'static str {
+            "failing"
+        }
+        fn version(&self) -> u32 {
+            1
+        }
+        fn params(&self) -> serde_json::Value {
+            serde_json::json!({})
+        }
+        fn run(&self, _: &mut StageContext) -> anyhow::Result<()> {
+            anyhow::bail!("photo <1> is unreadable")
+        }
+    }
+
+    #[test]
+    fn a_failed_stage_and_its_dependents_are_reported_beside_what_finished() {
+        let dir = tempfile::tempdir().unwrap();
+        let exp = from_source(Source { file: "e.yaml".into(), text: "version: 1\nsweep:\n  description: [a, b]\n".into() }, dir.path().to_path_buf()).unwrap();
+        let mut builder = PlanBuilder::default();
+        let bad = builder.add("e/bad", Box::new(Failing), vec![]);
+        let variants: Vec<PlannedVariant> = exp
+            .variants
+            .iter()
+            .zip(2..)
+            .map(|(v, n)| {
+                let label = v.point.label();
+                let fig = builder.add(format!("e[{label}]/fig"), Box::new(Contributor(n)), vec![]);
+                // The second variant's `after` reads the failed stage.
+                let after = builder.add(format!("e[{label}]/after"), Box::new(Contributor(10 * n)), if n == 3 { vec![("bad", bad)] } else { vec![] });
+                PlannedVariant { point: v.point.clone(), nodes: [("bad".to_string(), bad), ("fig".to_string(), fig), ("after".to_string(), after)].into() }
+            })
+            .collect();
+        let report = plan(&exp, &variants, &mut builder).unwrap();
+        let nodes = builder.into_nodes();
+        let cache = Cache::open(dir.path().join("cache")).unwrap();
+        let out = crate::dag::run(&nodes, &cache, &RunOptions { jobs: 2, force: Force::Nothing, dry_run: false }).unwrap();
+        assert_eq!(out[report.0].state, State::Ran, "{out:?}");
+        let record = cache.record(&out[report.0].key.unwrap()).unwrap().unwrap();
+        let html = std::fs::read_to_string(cache.object_path(&record.outputs["report.html"])).unwrap();
+        for expected in ["1 of 5 stages failed, 1 skipped", "<strong>e&#x2f;bad</strong> (failing) failed:", "photo &lt;1&gt; is unreadable", "Log: <code>", "<strong>e[description=b]&#x2f;after</strong> (contributor) was skipped because <strong>e&#x2f;bad</strong> failed.", "<svg id=\"plot2\">", "<svg id=\"plot3\">", "<svg id=\"plot20\">"] {
+            assert!(html.contains(expected), "{expected} missing from the report:\n{html}");
+        }
+        assert!(!html.contains("plot30"), "the skipped stage contributed nothing");
+        let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(cache.object_path(&record.outputs["summary.json"])).unwrap()).unwrap();
+        assert_eq!(summary["incomplete"], "1 of 5 stages failed, 1 skipped");
+        let bad_row = summary["stages"].as_array().unwrap().iter().find(|s| s["label"] == "e/bad").unwrap();
+        assert_eq!(bad_row["failure"]["failed"]["error"], "photo <1> is unreadable");
+        assert!(std::path::Path::new(bad_row["failure"]["failed"]["log"].as_str().unwrap()).is_file());
+        // The sweep table: the second point's `after` has no metric.
+        assert_eq!(summary["sweep"]["columns"], serde_json::json!(["description", "after.square", "fig.square"]));
+        assert_eq!(summary["sweep"]["rows"], serde_json::json!([["a", "400", "4"], ["b", "", "9"]]));
     }
 
     #[test]
