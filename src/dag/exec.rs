@@ -229,6 +229,7 @@ pub fn run(nodes: &[Node], cache: &Cache, opts: &RunOptions) -> anyhow::Result<V
                 *why = if forced(&nodes[i]) {
                     "forced".to_string()
                 } else if cache.has_record(&k.key) {
+                    // Only a tolerant stage waiting for an input (see above) gets here.
                     "reused unless an input that runs first fails".to_string()
                 } else {
                     stale_reason(cache, &nodes[i], k).to_string()
