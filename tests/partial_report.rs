@@ -58,9 +58,10 @@ fn a_failed_stage_still_gets_a_report_that_says_what_failed_and_why() {
     let out = photomatch(dir.path(), &["--cache", "cache", "run", "--json", "p.yaml"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("FAILED  p/calibrate: ") && stderr.contains("report: reports/p/report.html"), "{stderr}");
+    assert!(stderr.contains("FAILED  p/calibrate: ") && stderr.contains("report: reports/p/report.html (partial: 1 of 3 stages failed, 1 skipped)\n"), "{stderr}");
     let run: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((&run["ran"], &run["failed"], &run["skipped"]), (&2.into(), &1.into(), &1.into()), "{run}");
+    assert_eq!(run["reports"][0]["incomplete"], "1 of 3 stages failed, 1 skipped");
 
     let html = std::fs::read_to_string(dir.path().join("reports/p/report.html")).unwrap();
     let headline = html.find("<h2>1 of 3 stages failed, 1 skipped</h2>").expect("the headline");

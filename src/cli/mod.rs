@@ -213,15 +213,20 @@ fn publish_reports(cache: &Cache, planned: &Planned, outcomes: &[photomatch::dag
         let Some(record) = cache.record(&key)? else { continue };
         let target = dir.join(&e.name);
         std::fs::create_dir_all(&target).with_context(|| format!("creating {}", target.display()))?;
+        let mut incomplete = None;
         for name in ["report.html", "summary.json"] {
             let object = cache.object_path(record.outputs.get(name).with_context(|| format!("the report record {key} has no {name}"))?);
             let dst = target.join(name);
             let new = std::fs::read(&object).with_context(|| format!("reading {}", object.display()))?;
+            if name == "summary.json" {
+                let summary: serde_json::Value = serde_json::from_slice(&new).with_context(|| format!("parsing {}", object.display()))?;
+                incomplete = summary["incomplete"].as_str().map(str::to_string);
+            }
             if std::fs::read(&dst).ok().as_deref() != Some(&new[..]) {
                 std::fs::write(&dst, &new).with_context(|| format!("writing {}", dst.display()))?;
             }
         }
-        out.push(summary::ReportPaths { experiment: e.name.clone(), html: target.join("report.html"), summary: target.join("summary.json") });
+        out.push(summary::ReportPaths { experiment: e.name.clone(), html: target.join("report.html"), summary: target.join("summary.json"), incomplete });
     }
     Ok(out)
 }

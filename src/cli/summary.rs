@@ -14,6 +14,9 @@ pub struct ReportPaths {
     pub html: PathBuf,
     /// `summary.json`.
     pub summary: PathBuf,
+    /// `"1 of 3 stages failed"` when the report is partial.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub incomplete: Option<String>,
 }
 
 /// Counts, timing, every stage's outcome, report paths.
@@ -78,7 +81,10 @@ impl<'a> Summary<'a> {
         }
         s += &format!(" in {:.2} s\n", self.wall_seconds);
         for r in &self.reports {
-            s += &format!("report: {}\n", r.html.display());
+            match &r.incomplete {
+                Some(what) => s += &format!("report: {} (partial: {what})\n", r.html.display()),
+                None => s += &format!("report: {}\n", r.html.display()),
+            }
         }
         s
     }
