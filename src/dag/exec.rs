@@ -434,10 +434,10 @@ mod tests {
     use super::*;
     use crate::dag::{PlanBuilder, status};
 
-    /// Writes `out.txt` = its text + its files' contents + its inputs' `out.txt`, in order,
-    /// + `[role failure]` for each failed input (when `tolerant`); counts its runs; fails
-    /// when the text is "fail" or is in `broken` (a failure the key does not see, like a
-    /// full disk).
+    /// Writes `out.txt` = its text, its files' contents, its inputs' `out.txt` in order, and
+    /// `[role failure]` for each failed input (when `tolerant`); counts its runs; fails when
+    /// the text is "fail" or is in `broken` (a failure the key does not see, like a full
+    /// disk).
     struct Concat {
         text: String,
         files: Vec<PathBuf>,
