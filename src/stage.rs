@@ -1,8 +1,9 @@
 //! The interface every pipeline stage implements.
 //!
 //! A stage is a pure function of its parameters, the files it names and the outputs of the
-//! stages it depends on (for a stage that [tolerates failed inputs](Stage::tolerates_failed_inputs),
-//! also of what it is told about those that failed). The DAG (`crate::dag`) computes its key from exactly those things,
+//! stages it depends on (for a stage that
+//! [tolerates failed inputs](Stage::tolerates_failed_inputs), also of what it is told about
+//! those that failed). The DAG (`crate::dag`) computes its key from exactly those things,
 //! runs it when no finished record for the key exists, and stores what it wrote in the
 //! content-addressed cache (`crate::cache`). A stage knows nothing of the CLI, of YAML or of
 //! the cache layout: it reads its inputs through a [`StageContext`] and writes plain files
