@@ -378,56 +378,86 @@ mod point_light_tests {
         r * i * n.dot(d).abs() / (d.length() * PI * d.length_squared())
     }
 
-    /// pbrt-v4's closed-sphere case with a point light: K_d = 0.5, I = π at the centre of a
-    /// unit sphere. Direct irradiance on the wall E = I/r² = π, so L_1 = K_d E/π = 1/2, and
-    /// every further bounce multiplies by K_d (inside a sphere, the irradiance from a diffuse
-    /// wall is uniform). Depth D (path segments) does NEE at the first D − 1 hits:
-    /// L = Σ_{k=1}^{D−1} 2^{−k} = 1 − 2^{1−D}. pbrt-v4's max depth 8 (bounces) is D = 9 here:
-    /// L = 1 − 2^{−8} = 0.99609375. Checked within 1 ± 0.025 and within 5 standard errors of
-    /// that sum (two-sided p ≈ 6e-7 per run), for MIS and light sampling, bins and hero.
+    /// A closed unit sphere of K_d = 0.5 with point lights `(position, intensity)`.
+    fn sphere_with_lights(lights: &[(DVec3, f64)]) -> Scene {
+        let mut b = furnace_builder(0.5, None);
+        for (k, &(position, i)) in lights.iter().enumerate() {
+            b.point_light(&format!("bulb {k}"), position, flat(i)).unwrap();
+        }
+        b.build()
+    }
+
+    /// pbrt-v4's closed-sphere cases with point lights (`src/pbrt/cpu/integrators_test.cpp`,
+    /// earlier `render_test.cpp`; test `AnalyticTestScenes/RenderTest.RadianceMatches`): the
+    /// scene "Sphere, 1 light, Kd = 0.5", one light of I = π at the centre of a unit sphere,
+    /// and the scene after it (which pbrt-v4 labels the same), four lights of I = π/4 at the
+    /// centre; here also four unequal ones (π/10 … 4π/10) summing to π, so that the chooser
+    /// picks them with unequal probabilities. Direct irradiance on the wall E = Σ I/r² = π,
+    /// so L_1 = K_d E/π = 1/2, and every further bounce multiplies by K_d (inside a sphere,
+    /// the irradiance from a diffuse wall is uniform). Depth D (path segments) does NEE at
+    /// the first D − 1 hits: L = Σ_{k=1}^{D−1} 2^{−k} = 1 − 2^{1−D}. pbrt-v4's max depth 8
+    /// (bounces) is D = 9 here: L = 1 − 2^{−8} = 0.99609375. Checked within 1 ± 0.025 and
+    /// within 5 standard errors of that sum (two-sided p ≈ 6e-7 per run), for MIS and light
+    /// sampling, bins and hero. Lights chosen by power at one point add no variance (each
+    /// NEE sample is I_k/P_k = π), so every light set gives the one light's image mean to
+    /// rounding.
     #[test]
-    fn point_light_furnace_pbrt_case() {
+    fn point_light_furnace_pbrt_cases() {
         let depth = 9;
         let expected = 1.0 - f64::powi(0.5, depth as i32 - 1);
-        let mut b = furnace_builder(0.5, None);
-        b.point_light("bulb", FURNACE.center, flat(PI)).unwrap();
-        let scene = b.build();
+        let at_centre = |fractions: &[f64]| fractions.iter().map(|f| (FURNACE.center, f * PI)).collect::<Vec<_>>();
+        let light_sets = [("1 light", at_centre(&[1.0])), ("4 lights", at_centre(&[0.25; 4])), ("4 unequal lights", at_centre(&[0.1, 0.2, 0.3, 0.4]))];
         let camera = furnace_camera();
         let hero = Representation::Hero(WavelengthSampler::Visible);
         for strategy in [Strategy::Mis, Strategy::Light] {
             let t = Transport { max_depth: depth, rr_depth: 5, strategy };
-            for (name, (film, c)) in [("bins", render_scene::<1>(&scene, &camera, one_bin(), t, 32)), ("hero", render_scene::<4>(&scene, &camera, hero, t, 128))] {
-                let mean = assert_mean(&film, &c, expected, 0.005, &format!("{strategy:?} {name}"));
-                assert!((mean - 1.0).abs() < 0.025, "{strategy:?} {name}: {mean}");
+            let mut one_light = None;
+            for (lights, set) in &light_sets {
+                let scene = sphere_with_lights(set);
+                let images = [("bins", render_scene::<1>(&scene, &camera, one_bin(), t, 32)), ("hero", render_scene::<4>(&scene, &camera, hero, t, 128))];
+                let means = images.map(|(name, (film, c))| {
+                    let mean = assert_mean(&film, &c, expected, 0.005, &format!("{lights}, {strategy:?} {name}"));
+                    assert!((mean - 1.0).abs() < 0.025, "{lights}, {strategy:?} {name}: {mean}");
+                    mean
+                });
+                let first = *one_light.get_or_insert(means);
+                for (m, f) in means.iter().zip(first) {
+                    assert!((m - f).abs() < 1e-12, "{lights}, {strategy:?}: {m} vs one light's {f}");
+                }
             }
         }
     }
 
-    /// The light off-centre: the direct term varies over the wall as K_d I cosθ/(π d²), but
-    /// the wall's first reflection still irradiates the sphere uniformly (Φ = 4π I reaches
-    /// the wall; E_2 = K_d Φ/(4π r²)), so L = K_d I cosθ/(π d²) + Σ_{k=2}^{D−1} K_d^k. The
-    /// image mean matches the pixel-footprint quadrature of that within 5 standard errors.
+    /// Lights off-centre: the direct term varies over the wall as Σ K_d I cosθ/(π d²), but
+    /// the wall's first reflection still irradiates the sphere uniformly (Φ = 4π ΣI reaches
+    /// the wall; E_2 = K_d Φ/(4π r²)), so L = Σ K_d I cosθ/(π d²) + (ΣI/π) Σ_{k=2}^{D−1} K_d^k.
+    /// The image mean matches the pixel-footprint quadrature of that within 5 standard
+    /// errors, for one light and for four at the corners of a tetrahedron with intensities
+    /// summing to π (unequal: the chooser's probabilities differ, and so does each light's
+    /// share of every pixel).
     #[test]
     fn point_light_furnace_off_centre() {
         let depth = 9;
-        let light = FURNACE.center + DVec3::new(0.2, 0.4, -0.3);
-        let mut b = furnace_builder(0.5, None);
-        b.point_light("bulb", light, flat(PI)).unwrap();
-        let scene = b.build();
+        let tetrahedron = [DVec3::new(1.0, 1.0, 1.0), DVec3::new(1.0, -1.0, -1.0), DVec3::new(-1.0, 1.0, -1.0), DVec3::new(-1.0, -1.0, 1.0)];
+        let four = tetrahedron.iter().zip([0.4, 0.3, 0.2, 0.1]).map(|(&v, f)| (FURNACE.center + 0.3 * v, f * PI)).collect();
         let camera = furnace_camera();
-        let indirect = 0.5 - f64::powi(0.5, depth as i32 - 1);
         let wall = Shape::Sphere(FURNACE);
         let (w, h) = camera.resolution();
-        let expected = (0..w * h)
-            .map(|i| {
-                let value = |ray: &Ray| wall.intersect(ray).map_or(f64::NAN, |(_, sp)| direct(0.5, PI, light, sp.p.p, sp.n));
-                pixel_mean(&camera, i % w, i / w, value) + indirect
-            })
-            .sum::<f64>()
-            / (w * h) as f64;
         let t = Transport { max_depth: depth, rr_depth: 5, strategy: Strategy::Mis };
-        let (film, c) = render_scene::<1>(&scene, &camera, one_bin(), t, 32);
-        assert_mean(&film, &c, expected, 0.01 * expected, "off-centre");
+        // Four lights at distinct points: the choice among them is noise too, hence more spp.
+        for (what, lights, spp) in [("1 light", vec![(FURNACE.center + DVec3::new(0.2, 0.4, -0.3), PI)], 32), ("4 lights", four, 128)] {
+            let total: f64 = lights.iter().map(|l| l.1).sum();
+            let indirect = total / PI * (0.5 - f64::powi(0.5, depth as i32 - 1));
+            let expected = (0..w * h)
+                .map(|i| {
+                    let value = |ray: &Ray| wall.intersect(ray).map_or(f64::NAN, |(_, sp)| lights.iter().map(|&(l, i)| direct(0.5, i, l, sp.p.p, sp.n)).sum());
+                    pixel_mean(&camera, i % w, i / w, value) + indirect
+                })
+                .sum::<f64>()
+                / (w * h) as f64;
+            let (film, c) = render_scene::<1>(&sphere_with_lights(&lights), &camera, one_bin(), t, spp);
+            assert_mean(&film, &c, expected, 0.01 * expected, what);
+        }
     }
 
     /// The inverse-square law: a point light of I = 2 over a Lambertian plane of R = 0.5,
