@@ -6,7 +6,8 @@
 //! their keys) → [`stages`] (each a [`stage::Stage`]) → [`cache`] (content-addressed
 //! outputs) → [`report`]. The physics lives in libraries that know nothing of the pipeline:
 //! [`spectrum`] (spectra and colorimetry), [`render`] (the path tracer) and [`calibrate`]
-//! (camera response and sensitivities).
+//! (camera response and sensitivities); [`plot`] draws the x–y figures stages put in
+//! their reports.
 
 #![warn(missing_docs)]
 
@@ -14,6 +15,7 @@ pub mod cache;
 pub mod calibrate;
 pub mod dag;
 pub mod manifest;
+pub mod plot;
 pub mod render;
 pub mod report;
 pub mod spectrum;

@@ -9,7 +9,6 @@ pub mod chart;
 pub mod grid;
 pub mod homography;
 pub mod photo;
-pub mod plots;
 pub mod qp;
 pub mod response;
 pub mod response_fit;

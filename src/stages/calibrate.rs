@@ -16,10 +16,10 @@ use crate::calibrate::basis::BasisKind;
 use crate::calibrate::calibration::{self, Calibration, Flag, PhotoInput, ResponseMode, Settings};
 use crate::calibrate::chart::NEUTRALS;
 use crate::calibrate::grid::Grid;
-use crate::calibrate::plots::{Series, Style, plot};
 use crate::calibrate::sensitivity_fit::predict;
 use crate::calibrate::cameras;
 use crate::manifest::calibrate::{BasisSpec, PhotoSource, ResponseModeSpec};
+use crate::plot::{Axis, Colour, Mark, Plot, Series};
 use crate::spectrum::{Sensitivities, Spectrum};
 use crate::stage::{Stage, StageContext};
 
@@ -126,7 +126,7 @@ impl Calibrate {
         let wl = grid.wavelengths();
         let peak = cal.fit.channels.iter().flat_map(|c| c.curve.iter()).copied().fold(f64::MIN_POSITIVE, f64::max);
         let mut curves: Vec<Series> = (0..3)
-            .map(|c| Series { label: format!("fitted {}", CHANNELS[c]), points: wl.iter().zip(&cal.fit.channels[c].curve).map(|(&l, &v)| (l, v / peak)).collect(), style: Style::Line, colour: c })
+            .map(|c| Series { name: format!("fitted {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Line, points: wl.iter().zip(&cal.fit.channels[c].curve).map(|(&l, &v)| (l, v / peak)).collect() })
             .collect();
         if let Some(r) = &self.params.reference {
             // The reference scaled per channel onto the fit, as the curve error is measured.
@@ -134,10 +134,10 @@ impl Calibrate {
                 let t = grid.sample(&r.channels[c]);
                 let f = &cal.fit.channels[c].curve;
                 let k = f.iter().zip(&t).map(|(a, b)| a * b).sum::<f64>() / t.iter().map(|b| b * b).sum::<f64>().max(f64::MIN_POSITIVE);
-                curves.push(Series { label: format!("reference {}", CHANNELS[c]), points: wl.iter().zip(&t).map(|(&l, &v)| (l, k * v / peak)).collect(), style: Style::Dashed, colour: c });
+                curves.push(Series { name: format!("reference {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dashed, points: wl.iter().zip(&t).map(|(&l, &v)| (l, k * v / peak)).collect() });
             }
         }
-        plot(&report.join("curves.svg"), "Recovered spectral sensitivities", "wavelength (nm)", "relative sensitivity", &curves)?;
+        Plot { title: "Recovered spectral sensitivities".into(), x: Axis::linear("wavelength", Some("nm")), y: Axis::linear("relative sensitivity", None), series: curves }.write_svg(&report.join("curves.svg"))?;
 
         let refl: Vec<Vec<f64>> = self.params.settings.reflectances.iter().map(|r| grid.sample(r)).collect();
         let mut scatter = Vec::new();
@@ -145,29 +145,32 @@ impl Calibrate {
             let predicted = predict(grid, &std::array::from_fn(|c| cal.fit.channels[c].curve.clone()), &grid.sample(&p.lamp), &refl);
             for c in 0..3 {
                 let points = (0..photo.linear.len()).filter(|&k| photo.flags[k][c] == Flag::Ok).map(|k| (photo.linear[k].mean[c], p.exposure * predicted[k][c])).collect();
-                scatter.push(Series { label: format!("photo {} {}", o + 1, CHANNELS[c]), points, style: Style::Dots, colour: c });
+                scatter.push(Series { name: format!("photo {} {}", o + 1, CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dots, points });
             }
         }
-        plot(&report.join("patches.svg"), "Measured vs predicted patch values (used patches)", "measured (linear, 1 = clipping)", "predicted", &scatter)?;
+        let (measured, predicted) = (Axis::linear("measured linear signal", Some("1 = clipping")), Axis::linear("predicted linear signal", Some("1 = clipping")));
+        Plot { title: "Measured vs predicted patch values (used patches)".into(), x: measured, y: predicted, series: scatter }.write_svg(&report.join("patches.svg"))?;
 
         let residuals: Vec<Series> = (0..3)
             .map(|c| {
                 let ch = &cal.fit.channels[c];
                 let points = ch.rows.iter().zip(&ch.residuals).map(|(&(o, p), &r)| ((p + 1) as f64 + 0.2 * (c as f64 - 1.0) + 0.05 * o as f64, 100.0 * r)).collect();
-                Series { label: CHANNELS[c].to_string(), points, style: Style::Dots, colour: c }
+                Series { name: CHANNELS[c].to_string(), colour: Colour::nth(c), mark: Mark::Dots, points }
             })
             .collect();
-        plot(&report.join("residuals.svg"), "Residual per patch (measured − predicted)", "patch (1 = dark skin … 24 = black)", "% of the largest value", &residuals)?;
+        let (patch, residual) = (Axis::linear("patch (1 = dark skin … 24 = black)", None), Axis::linear("residual", Some("% of the largest value")));
+        Plot { title: "Residual per patch (measured − predicted)".into(), x: patch, y: residual, series: residuals }.write_svg(&report.join("residuals.svg"))?;
 
         let first = &cal.photos[0];
         let mut response: Vec<Series> = (0..3)
-            .map(|c| Series { label: format!("inverse response {}", CHANNELS[c]), points: (0..=100).map(|i| i as f64 / 100.0).map(|v| (v, cal.response[c].to_linear(v))).collect(), style: Style::Line, colour: c })
+            .map(|c| Series { name: format!("inverse response {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Line, points: (0..=100).map(|i| i as f64 / 100.0).map(|v| (v, cal.response[c].to_linear(v))).collect() })
             .collect();
         for c in 0..3 {
             let points = NEUTRALS.iter().filter(|&&p| first.flags[p][c] == Flag::Ok).map(|&p| (first.codes[p][c], first.linear[p].mean[c])).collect();
-            response.push(Series { label: format!("greys {}", CHANNELS[c]), points, style: Style::Dots, colour: c });
+            response.push(Series { name: format!("greys {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dots, points });
         }
-        plot(&report.join("response.svg"), "Response curve (code → linear) with the grey patches", "code value", "linear signal (1 = clipping)", &response)?;
+        let (code, linear) = (Axis::linear("code value", None), Axis::linear("linear signal", Some("1 = clipping")));
+        Plot { title: "Response curve (code → linear) with the grey patches".into(), x: code, y: linear, series: response }.write_svg(&report.join("response.svg"))?;
         Ok(())
     }
 }

@@ -14,7 +14,7 @@ use crate::calibrate::accuracy::{self, Errors, Trial, default_smoothness};
 use crate::calibrate::basis::{Basis, BasisKind};
 use crate::calibrate::cameras;
 use crate::calibrate::grid::Grid;
-use crate::calibrate::plots::{Series, Style, plot};
+use crate::plot::{Axis, Colour, Mark, Plot, Series};
 use crate::spectrum::{Sensitivities, Spectrum};
 use crate::stage::{Stage, StageContext};
 
@@ -188,15 +188,16 @@ impl Stage for CalibrationAccuracy {
         let mut series: Vec<Series> = Vec::new();
         for r in &rows {
             let label = format!("{}, {}", r.basis, r.lamps);
-            let i = series.iter().position(|s| s.label == label).unwrap_or_else(|| {
+            let i = series.iter().position(|s| s.name == label).unwrap_or_else(|| {
                 let set = self.params.lamp_sets.iter().position(|l| l.0 == r.lamps).unwrap_or(0);
                 let basis = self.params.bases.iter().position(|b| basis_label(b) == r.basis).unwrap_or(0);
-                series.push(Series { label, points: Vec::new(), style: if set == 0 { Style::Dashed } else { Style::Line }, colour: basis });
+                series.push(Series { name: label, colour: Colour::nth(basis), mark: if set == 0 { Mark::Dashed } else { Mark::Line }, points: Vec::new() });
                 series.len() - 1
             });
             series[i].points.push((r.noise_percent, (r.curve_r + r.curve_g + r.curve_b) / 3.0));
         }
-        plot(&report.join("calibration_accuracy.svg"), "Curve error against noise (mean over cameras and channels)", "noise σ (% of the largest value)", "curve relRMSE (%)", &series)?;
+        let (noise, error) = (Axis::linear("noise σ", Some("% of the largest value")), Axis::linear("curve relRMSE", Some("%")));
+        Plot { title: "Curve error against noise (mean over cameras and channels)".into(), x: noise, y: error, series }.write_svg(&report.join("calibration_accuracy.svg"))?;
         ctx.set_meta("trials", trials.len());
         Ok(())
     }

@@ -9,10 +9,10 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use anyhow::Context as _;
-use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{Planner, error_at, located};
+use crate::plot::{Axis, Colour, Mark, Plot, Series};
 use crate::spectrum::bins::{combine, BoxBins};
 use crate::spectrum::resolution::{binned_error, hero_error};
 use crate::spectrum::{ChartSet, HeroSample, Observer, Spectrum, WavelengthSampler};
@@ -223,34 +223,20 @@ struct Curve {
     dots: Vec<(f64, f64)>,
 }
 
-/// A log–log SVG plot of `curves`, one colour each.
-fn log_log_plot(path: &std::path::Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> anyhow::Result<()> {
-    let positive = |v: f64| v.max(1e-4);
-    let all = || curves.iter().flat_map(|c| c.line.iter().chain(&c.dots));
-    let x_min = all().map(|p| p.0).fold(f64::INFINITY, f64::min).min(1e9);
-    let x_max = all().map(|p| p.0).fold(x_min * 2.0, f64::max);
-    let y_max = all().map(|p| positive(p.1)).fold(1e-3, f64::max);
-    let y_min = all().map(|p| positive(p.1)).fold(y_max, f64::min);
-    let root = SVGBackend::new(path, (760, 520)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(56)
-        .build_cartesian_2d((x_min * 0.8..x_max * 1.25).log_scale(), (y_min * 0.5..y_max * 2.0).log_scale())?;
-    chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw()?;
+/// A log–log plot of `curves`, one colour each (the dots unnamed, beside their line). A
+/// ΔE00 of 0 (never met: binned and sampled colours are not exact) is drawn at 1e-4, the
+/// foot of the axis, not left out.
+fn log_log_plot(title: &str, x: &str, y: &str, curves: &[Curve]) -> Plot {
+    let positive = |&(x, y): &(f64, f64)| (x, y.max(1e-4));
+    let mut plot = Plot::new(title, Axis::log(x, None), Axis::log(y, None));
     for (i, c) in curves.iter().enumerate() {
-        let colour = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(LineSeries::new(c.line.iter().map(|&(x, y)| (x, positive(y))), colour.stroke_width(2)))?
-            .label(c.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
-        chart.draw_series(c.dots.iter().map(|&(x, y)| Circle::new((x, positive(y)), 3, colour.filled())))?;
+        let colour = Colour::nth(i);
+        plot.series.push(Series { name: c.label.clone(), colour, mark: Mark::Line, points: c.line.iter().map(positive).collect() });
+        if !c.dots.is_empty() {
+            plot.series.push(Series { name: String::new(), colour, mark: Mark::Dots, points: c.dots.iter().map(positive).collect() });
+        }
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
-    root.present()?;
-    Ok(())
+    plot
 }
 
 /// The bins plot: mean (line) and max (dots) ΔE00 against N, one curve per illuminant × range.
@@ -299,14 +285,12 @@ impl Stage for SpectralResolution {
         let report = ctx.report_dir()?;
         ctx.write_json("report/spectral_resolution.json", &rows)?;
         let mut html = html_table(&rows, self.params.chart);
-        log_log_plot(&report.join("spectral_resolution.svg"), "Colour error of N box bins vs exact integration", "bins N", "ΔE00 (mean: line, max: dots)", &bins_curves(&rows))
-            .context("drawing report/spectral_resolution.svg")?;
+        log_log_plot("Colour error of N box bins vs exact integration", "bins N", "ΔE00 (mean: line, max: dots)", &bins_curves(&rows)).write_svg(&report.join("spectral_resolution.svg"))?;
         if !self.params.hero_spp.is_empty() {
             let hero = self.hero_rows()?;
             ctx.write_json("report/spectral_resolution_hero.json", &hero)?;
             html.push_str(&html_hero_table(&hero));
-            log_log_plot(&report.join("spectral_resolution_hero.svg"), "Noise of 4 hero wavelengths (visible pdf)", "paths per pixel", "RMS ΔE00 per pixel", &hero_curves(&hero))
-                .context("drawing report/spectral_resolution_hero.svg")?;
+            log_log_plot("Noise of 4 hero wavelengths (visible pdf)", "paths per pixel", "RMS ΔE00 per pixel", &hero_curves(&hero)).write_svg(&report.join("spectral_resolution_hero.svg"))?;
         }
         let html_path = report.join("spectral_resolution.html");
         std::fs::write(&html_path, html).with_context(|| format!("writing {}", html_path.display()))?;
