@@ -2,11 +2,11 @@
 //! (title, axes with units on a linear or log scale, series of points each with a name, a
 //! colour and a mark), drawn one way for every stage that plots.
 //!
-//! Points that cannot be drawn (a coordinate NaN or ±∞, or ≤ 0 on a log axis) are left out
-//! and counted, never drawn somewhere wrong: the series' legend entry says how many of its
-//! points are missing (an empty series reads "(no points)") and a warning is logged, so a
-//! curve never vanishes silently. Axis ranges cover the drawable points only. Nothing
-//! panics; the only error is plotters failing to draw.
+//! Points that cannot be drawn (a coordinate NaN, ±∞ or beyond ±1e300, or ≤ 0 on a log
+//! axis) are left out and counted, never drawn somewhere wrong: the series' legend entry
+//! says how many of its points are missing (an empty series reads "(no points)") and a
+//! warning is logged, so a curve never vanishes silently. Axis ranges cover the drawable
+//! points only. Nothing panics; the only error is plotters failing to draw.
 
 use std::ops::Range;
 use std::path::Path;
@@ -20,6 +20,10 @@ use plotters::prelude::*;
 
 /// The size of every plot, in SVG pixels.
 const SIZE: (u32, u32) = (760, 520);
+
+/// Magnitudes beyond this (and, on a log axis, below its inverse) are not drawable: no
+/// quantity plotted here comes near, and it keeps every axis span finite.
+const LIMIT: f64 = 1e300;
 
 /// A figure: a title, two axes and the series drawn on them.
 #[derive(Clone, Debug, PartialEq)]
@@ -125,8 +129,13 @@ impl Axis {
         }
     }
 
+    /// Whether `v` can be placed on this axis: within ±[`LIMIT`] (so spans and padded
+    /// ends stay finite), and on a log axis also in (1/[`LIMIT`], [`LIMIT`]).
     fn drawable(&self, v: f64) -> bool {
-        v.is_finite() && (self.scale == Scale::Linear || v > 0.0)
+        match self.scale {
+            Scale::Linear => v.abs() <= LIMIT,
+            Scale::Log => v > 1.0 / LIMIT && v <= LIMIT,
+        }
     }
 
     /// The axis's coordinate over `values` (drawable ones), widened by `pad` of the span on
@@ -253,7 +262,7 @@ impl Plot {
         for s in &self.series {
             let left_out = s.points.len() - self.drawable(s).count();
             if left_out > 0 {
-                tracing::warn!("plot \"{}\", series \"{}\": {left_out} of {} points not drawable (NaN, ±∞, or ≤ 0 on a log axis), left out", self.title, s.name, s.points.len());
+                tracing::warn!("plot \"{}\", series \"{}\": {left_out} of {} points not drawable (NaN, ±∞, beyond ±1e300, or ≤ 0 on a log axis), left out", self.title, s.name, s.points.len());
             }
         }
         let mut svg = String::new();
@@ -381,5 +390,24 @@ mod tests {
         assert!(matches!(legend_corner(diagonal.map(|(x, y)| (x, 1.0 - y))), SeriesLabelPosition::UpperRight));
         assert!(matches!(legend_corner([(0.9, 0.9), (0.1, 0.9)].into_iter()), SeriesLabelPosition::LowerRight));
         assert!(matches!(legend_corner(std::iter::empty()), SeriesLabelPosition::UpperRight));
+    }
+
+    #[test]
+    fn extreme_and_single_values_give_finite_axes() {
+        for (x, y) in [(Axis::linear("x", None), Axis::linear("y", None)), (Axis::log("x", None), Axis::log("y", None))] {
+            let mut p = Plot::new("Extremes", x, y);
+            let points = vec![(1e308, 1.0), (-1e301, 2.0), (1.0, 5e-324), (1e-310, 3.0), (2.0, 1e299)];
+            p.series.push(Series { name: "wild".into(), colour: Colour::nth(9), mark: Mark::Line, points });
+            p.series.push(Series { name: "one".into(), colour: Colour::nth(1), mark: Mark::Dots, points: vec![(5.0, 5.0)] });
+            let svg = p.to_svg().unwrap();
+            let scale = p.x.scale;
+            let left_out = if scale == Scale::Log { 4 } else { 2 };
+            assert!(svg.contains(&format!("wild ({left_out} of 5 points not drawable, left out)")), "{scale:?}");
+            assert!(!svg.contains("NaN") && !svg.contains("inf"), "{scale:?}");
+        }
+        let mut single = Plot::new("Single", Axis::log("x", None), Axis::linear("y", None));
+        single.series.push(Series { name: "one".into(), colour: Colour::RED, mark: Mark::Dots, points: vec![(3.0, 0.0)] });
+        let svg = single.to_svg().unwrap();
+        assert_eq!(svg.lines().filter(|l| l.contains("<circle") && l.contains(&svg_colour(Colour::RED))).count(), 2);
     }
 }
