@@ -272,7 +272,7 @@ impl Plot {
 
     /// Writes the SVG document to `path`.
     pub fn write_svg(&self, path: &Path) -> anyhow::Result<()> {
-        let svg = self.to_svg()?;
+        let svg = self.to_svg().with_context(|| format!("writing {}", path.display()))?;
         std::fs::write(path, svg).with_context(|| format!("writing {}", path.display()))
     }
 

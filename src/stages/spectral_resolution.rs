@@ -224,8 +224,8 @@ struct Curve {
 }
 
 /// A log–log plot of `curves`, one colour each (the dots unnamed, beside their line). A
-/// ΔE00 of 0 (never met: binned and sampled colours are not exact) is drawn at 1e-4, the
-/// foot of the axis, not left out.
+/// ΔE00 below 1e-4, 0 included (not met: binned and sampled colours are not exact), is
+/// drawn at 1e-4 rather than left out as a log axis would.
 fn log_log_plot(title: &str, x: &str, y: &str, curves: &[Curve]) -> Plot {
     let positive = |&(x, y): &(f64, f64)| (x, y.max(1e-4));
     let mut plot = Plot::new(title, Axis::log(x, None), Axis::log(y, None));
