@@ -78,7 +78,8 @@ impl Stage for Calibrate {
     }
 
     fn version(&self) -> u32 {
-        1
+        // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
+        2
     }
 
     fn params(&self) -> serde_json::Value {

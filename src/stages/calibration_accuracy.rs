@@ -170,7 +170,8 @@ impl Stage for CalibrationAccuracy {
     }
 
     fn version(&self) -> u32 {
-        1
+        // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
+        2
     }
 
     fn params(&self) -> serde_json::Value {
