@@ -87,17 +87,13 @@ pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, e
 /// Mean ΔE00 between two cameras' colour-corrected values of `reflectances` under `lamp`:
 /// each camera's RGB goes through its own least-squares 3 × 3 matrix onto the true XYZ.
 pub fn colour_error(a: &[[f64; 3]], b: &[[f64; 3]], reflectances: &[Spectrum], lamp: &Spectrum) -> anyhow::Result<f64> {
-    use crate::spectrum::{Observer, lab::Lab, xyz};
-    use nalgebra::DMatrix;
-    let observer = Observer::Cie1931TwoDegree;
-    let white = xyz::white_point(lamp, observer)?;
-    let targets: Vec<[f64; 3]> = reflectances.iter().map(|r| xyz::reflective_xyz(r, lamp, observer).map(|x| x.to_array())).collect::<Result<_, _>>()?;
-    let t = DMatrix::from_fn(targets.len(), 3, |i, j| targets[i][j]);
+    use super::colour_matrix::{OBSERVER, apply, least_squares};
+    use crate::spectrum::{lab::Lab, xyz};
+    let white = xyz::white_point(lamp, OBSERVER)?;
+    let targets: Vec<[f64; 3]> = reflectances.iter().map(|r| xyz::reflective_xyz(r, lamp, OBSERVER).map(|x| x.to_array())).collect::<Result<_, _>>()?;
     let corrected = |rgb: &[[f64; 3]]| -> anyhow::Result<Vec<Lab>> {
-        let m = DMatrix::from_fn(rgb.len(), 3, |i, j| rgb[i][j]);
-        let fit = m.clone().svd(true, true).solve(&t, 1e-12).map_err(|e| anyhow::anyhow!("camera-to-XYZ matrix: {e}"))?;
-        let xyz = m * fit;
-        Ok((0..rgb.len()).map(|i| Lab::from_xyz(xyz::Xyz::from_array([xyz[(i, 0)], xyz[(i, 1)], xyz[(i, 2)]]), white)).collect())
+        let m = least_squares(rgb, &targets)?;
+        Ok(rgb.iter().map(|c| Lab::from_xyz(xyz::Xyz::from_array(apply(&m, *c)), white)).collect())
     };
     let (la, lb) = (corrected(a)?, corrected(b)?);
     Ok(la.iter().zip(&lb).map(|(x, y)| x.delta_e2000(*y)).sum::<f64>() / la.len() as f64)

@@ -6,6 +6,7 @@ pub mod basis;
 pub mod calibration;
 pub mod cameras;
 pub mod chart;
+pub mod colour_matrix;
 pub mod grid;
 pub mod homography;
 pub mod photo;

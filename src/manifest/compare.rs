@@ -13,7 +13,15 @@
 //!     - {name: left, rect: [0, 0, 64, 128]}               # x0, y0, x1, y1 in pixels, ends excluded
 //!     - {name: sign, polygon: [[10, 10], [50, 12], [30, 40]]}   # pixel centres inside
 //!   metrics: [relative_mse, smape, rmse, mean_ratio, delta_e2000, ssim, flip]   # default: all
+//!   lamp: A                        # the lamp of the camera-to-XYZ matrix (default: the
+//!                                  # calibration's first lamp)
 //! ```
+//!
+//! `delta_e2000` goes through the calibration's camera-to-XYZ matrix, fitted under `lamp`
+//! on the calibration chart (`crate::calibrate::colour_matrix`), with the white taken from
+//! the photo's white patch of the scene's chart: so it needs a `calibrate:` section and a
+//! `chart:` object. With both, every patch of the chart gets its ΔE00, and their mean and
+//! largest are the metrics `chart.delta_e2000_mean` and `chart.delta_e2000_max`.
 //!
 //! Without `response`, an EXR photo is linear as stored and a PNG, TIFF or JPEG is taken as
 //! sRGB-encoded; a photomatch render EXR is always taken as it is. The photo's header is
@@ -62,6 +70,10 @@ pub struct CompareSection {
     /// The metrics reported; all when absent.
     #[serde(default)]
     pub metrics: Option<Vec<Spanned<String>>>,
+    /// The lamp (a name in `spectra:`) under which the camera-to-XYZ matrix of ΔE00 is
+    /// fitted; the calibration's first lamp when absent.
+    #[serde(default)]
+    pub lamp: Option<Spanned<String>>,
 }
 
 fn default_exposure() -> ExposureChoice {
@@ -149,6 +161,9 @@ impl CompareSection {
             cx.error_path("compare.response", "`response: calibrate` needs a `calibrate:` section in this manifest, whose inverse response linearises the photo");
         }
         self.check_photo(resolution, cx);
+        if let Some(lamp) = &self.lamp {
+            cx.spectrum_ref(lamp);
+        }
         let objects: Vec<String> =
             manifest.scene.iter().flat_map(|s| s.objects.iter().enumerate().map(|(i, o)| o.name.clone().unwrap_or_else(|| format!("object {}", i + 1)))).collect();
         let mut names = vec![WHOLE.to_string()];

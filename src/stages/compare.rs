@@ -23,10 +23,14 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
 
-use super::Planner;
+use super::{Planner, located};
+use crate::calibrate::chart::{NEUTRALS, PATCHES};
+use crate::calibrate::colour_matrix::ColourMatrix;
 use crate::calibrate::response::ResponseCurve;
+use crate::compare::colour::CameraToXyz;
 use crate::compare::display::{Display, IDENTITY};
 use crate::compare::evaluate::{Comparison, Settings, beyond_noise, evaluate, unit, window};
+use crate::compare::evaluate::{Metric, RegionMetrics};
 use crate::compare::exposure::{Exposure, ExposureSpec};
 use crate::compare::figures;
 use crate::compare::image::Image;
@@ -34,9 +38,12 @@ use crate::compare::noise::{EXPECTED_BEYOND, Z_THRESHOLD};
 use crate::compare::objects::ObjectMap;
 use crate::compare::pair::Pair;
 use crate::compare::photo::{self, Response};
+use crate::compare::pixelwise::channel_means;
 use crate::compare::region::Region;
 use crate::compare::register::{self, Shift};
+use crate::manifest::calibrate::PhotoSource;
 use crate::manifest::compare::{ExposureChoice, METRICS, PhotoResponse, Shape, WHOLE, region};
+use crate::spectrum::{Sensitivities, Spectrum};
 use crate::stage::{Stage, StageContext};
 
 /// How the photo is made linear, resolved at plan time.
@@ -66,6 +73,41 @@ pub struct CompareParams {
     pub regions: Vec<(String, Shape)>,
     /// The metrics kept ([`METRICS`] names).
     pub metrics: Vec<String>,
+    /// The chart whose patches get a ΔE00 each, when `delta_e2000` is kept and the
+    /// manifest has a calibration and a chart.
+    pub colour: Option<ColourParams>,
+}
+
+/// What ΔE00 through the calibration's camera-to-XYZ matrix needs besides the calibration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ColourParams {
+    /// The scene's chart object (its patches are `NAME.patch_01` … `NAME.patch_24`).
+    pub chart: String,
+    /// The lamp the matrix is fitted under: its name and spectrum.
+    pub lamp: (String, Spectrum),
+    /// The calibration chart's reflectances, which the matrix is fitted on.
+    pub reflectances: Vec<Spectrum>,
+}
+
+/// Each patch's ΔE00 and their summary, in `comparison.json`.
+#[derive(Serialize)]
+struct ChartColour<'a> {
+    /// The chart object.
+    object: &'a str,
+    /// The lamp of the matrix.
+    lamp: &'a str,
+    /// The matrix and its own error on the calibration chart.
+    matrix: &'a ColourMatrix,
+    /// The white point the patches' L*a*b* are taken against (from the photo's white patch).
+    white: [f64; 3],
+    /// Per patch: its name, ΔE00 and noise floor.
+    patches: Vec<&'a Metric>,
+    /// Mean ΔE00 over the patches.
+    mean: f64,
+    /// The largest.
+    max: f64,
+    /// The mean of the patches' noise floors: the mean ΔE00 a perfect model would show.
+    noise_floor_mean: Option<f64>,
 }
 
 /// The exposure, resolved.
@@ -101,6 +143,8 @@ struct Record<'a> {
     camera: Comparison,
     /// Luminance Y, when the photo is a render EXR.
     luminance: Option<Comparison>,
+    /// The chart's patches' ΔE00, when computed.
+    chart: Option<ChartColour<'a>>,
     /// Whether any noise floor or z summary says the difference is beyond the render's
     /// noise; `null` when nothing has a variance to tell.
     beyond_noise: Option<bool>,
@@ -112,6 +156,11 @@ struct Record<'a> {
 struct Definition {
     unit: &'static str,
     window: &'static str,
+}
+
+/// Names of the patch regions of chart `object`, in chart order.
+fn patch_names(object: &str) -> Vec<String> {
+    (1..=PATCHES).map(|k| format!("{object}.patch_{k:02}")).collect()
 }
 
 /// The `render` input's role; `calibrate` for the calibration's.
@@ -155,19 +204,23 @@ impl CompareStage {
         photo::read(&self.photo, &response)
     }
 
-    /// The whole image, then each named region; the edge pixels of the object regions.
+    /// The whole image, then each named region, then the chart's patches when ΔE00 is
+    /// computed; the edge pixels of the named object regions.
     fn regions(&self, ctx: &StageContext, width: u32, height: u32) -> anyhow::Result<(Vec<Region>, BTreeMap<String, usize>)> {
         let mut regions = vec![Region::full(WHOLE, width, height)?];
         let mut edges = BTreeMap::new();
         let mut objects: Option<ObjectMap> = None;
+        let mut object_region = |name: &str, object: &str| -> anyhow::Result<_> {
+            if objects.is_none() {
+                let input = ctx.input(RENDER)?;
+                objects = Some(ObjectMap::read(input.file("render.exr")?, input.file("objects.json")?)?);
+            }
+            objects.as_ref().expect("just read").region(name, object)
+        };
         for (name, shape) in &self.params.regions {
             let r = match shape {
                 Shape::Object(object) => {
-                    if objects.is_none() {
-                        let input = ctx.input(RENDER)?;
-                        objects = Some(ObjectMap::read(input.file("render.exr")?, input.file("objects.json")?)?);
-                    }
-                    let o = objects.as_ref().expect("just read").region(name, object)?;
+                    let o = object_region(name, object)?;
                     edges.insert(name.clone(), o.edge_pixels);
                     o.region
                 }
@@ -175,7 +228,22 @@ impl CompareStage {
             };
             regions.push(r);
         }
+        for patch in self.params.colour.iter().flat_map(|c| patch_names(&c.chart)) {
+            regions.push(object_region(&patch, &patch).context("the chart's patches are the regions of its ΔE00")?.region);
+        }
         Ok((regions, edges))
+    }
+
+    /// Camera RGB → XYZ: the calibration's matrix under the lamp, with the white from the
+    /// photo's white patch (`patch`, its region).
+    fn colour_space(&self, ctx: &StageContext, c: &ColourParams, pair: &Pair, patch: &Region) -> anyhow::Result<(ColourMatrix, CameraToXyz)> {
+        let camera: Sensitivities = ctx.input(CALIBRATE)?.read_json("sensitivities.json")?;
+        let fit = ColourMatrix::fit(&camera, &c.lamp.1, &c.reflectances).with_context(|| format!("the calibrated camera under lamp {:?}", c.lamp.0))?;
+        let mean = channel_means(&pair.reference, &pair.mask(patch)?);
+        let white = fit.white_for([mean[0], mean[1], mean[2]]);
+        anyhow::ensure!(white.y > 0.0 && white.y.is_finite(), "the photo's white patch {} is black (mean camera RGB {mean:?}): no white for ΔE00", patch.name);
+        let space = CameraToXyz { matrix: fit.matrix, white };
+        Ok((fit, space))
     }
 }
 
@@ -193,7 +261,8 @@ impl Stage for CompareStage {
     }
 
     fn version(&self) -> u32 {
-        1
+        // 2: ΔE00 per chart patch through the calibration's camera-to-XYZ matrix.
+        2
     }
 
     fn params(&self) -> serde_json::Value {
@@ -223,17 +292,26 @@ impl Stage for CompareStage {
         };
         let camera_pair = Pair::new(render.camera, camera_photo, spec, fit_region).with_context(context)?;
         let luminance_pair = match photo.luminance {
-            Some(y) => Some(Pair::new(render.luminance, shifted(y, shift.as_ref()), ExposureSpec::Known(camera_pair.exposure.scale), fit_region).with_context(context)?),
+            Some(y) => Some(
+                Pair::new(render.luminance, shifted(y, shift.as_ref()), ExposureSpec::Known(camera_pair.exposure.scale), fit_region).with_context(context)?,
+            ),
             None => None,
         };
         let whole = camera_pair.mask(&regions[0])?;
         let display = Display::for_reference(&camera_pair.reference, &whole, IDENTITY)?;
-        let settings = Settings { display, colour: None };
-        let camera = only(evaluate(&camera_pair, &regions, &settings).with_context(context)?, &p.metrics);
+        let named = regions.len() - p.colour.as_ref().map_or(0, |_| PATCHES);
+        let colour = match &p.colour {
+            Some(c) => Some(self.colour_space(ctx, c, &camera_pair, &regions[named + NEUTRALS[0]])?),
+            None => None,
+        };
+        let settings = Settings { display, colour: colour.as_ref().map(|(_, space)| *space) };
+        let mut camera = only(evaluate(&camera_pair, &regions, &settings).with_context(context)?, &p.metrics);
+        let patches: Vec<RegionMetrics> = camera.regions.split_off(named);
+        let regions = &regions[..named];
         let luminance = match &luminance_pair {
             Some(pair) => {
                 let display = Display::for_reference(&pair.reference, &whole, IDENTITY)?;
-                Some(only(evaluate(pair, &regions, &Settings { display, colour: None }).with_context(context)?, &p.metrics))
+                Some(only(evaluate(pair, regions, &Settings { display, colour: None }).with_context(context)?, &p.metrics))
             }
             None => None,
         };
@@ -262,11 +340,36 @@ impl Stage for CompareStage {
         if let Some(v) = verdict {
             ctx.set_meta("beyond_noise", v);
         }
+        let chart = match (&p.colour, &colour) {
+            (Some(c), Some((fit, space))) => Some(chart_colour(c, fit, space, &patches)?),
+            _ => None,
+        };
+        if let Some(chart) = &chart {
+            ctx.set_meta("chart.delta_e2000_mean", chart.mean);
+            ctx.set_meta("chart.delta_e2000_max", chart.max);
+        }
         let names = camera.regions.iter().chain(luminance.iter().flat_map(|l| &l.regions)).flat_map(|r| r.metrics.iter().map(|m| m.name.clone()));
         let definitions = names.map(|n| (n.clone(), Definition { unit: unit(&n), window: window(&n) })).collect();
         let exposure = camera.exposure;
-        ctx.write_json("comparison.json", &Record { photo: &p.photo, shift, shifted_out, exposure, edge_pixels, camera, luminance, beyond_noise: verdict, definitions })
+        ctx.write_json(
+            "comparison.json",
+            &Record { photo: &p.photo, shift, shifted_out, exposure, edge_pixels, camera, luminance, chart, beyond_noise: verdict, definitions },
+        )
     }
+}
+
+/// The chart's ΔE00 summary from its patches' comparisons (each has `delta_e2000`, or the
+/// note of why not, which fails the summary: a chart with a black patch is not a chart).
+fn chart_colour<'a>(c: &'a ColourParams, fit: &'a ColourMatrix, space: &CameraToXyz, patches: &'a [RegionMetrics]) -> anyhow::Result<ChartColour<'a>> {
+    let values: Vec<&Metric> = patches
+        .iter()
+        .map(|r| r.metrics.iter().find(|m| m.name == "delta_e2000").with_context(|| format!("patch {}: no ΔE00 ({})", r.region, r.notes.join("; "))))
+        .collect::<anyhow::Result<_>>()?;
+    let mean = values.iter().map(|m| m.value).sum::<f64>() / values.len() as f64;
+    let max = values.iter().map(|m| m.value).fold(0.0, f64::max);
+    let floors: Option<Vec<f64>> = values.iter().map(|m| m.noise.map(|n| n.mean)).collect();
+    let noise_floor_mean = floors.map(|f| f.iter().sum::<f64>() / f.len() as f64);
+    Ok(ChartColour { object: &c.chart, lamp: &c.lamp.0, matrix: fit, white: space.white.to_array(), patches: values, mean, max, noise_floor_mean })
 }
 
 /// A region's name as a file name: letters, digits, `-` and `.` kept, the rest `_`.
@@ -286,7 +389,11 @@ fn table(camera: &Comparison, luminance: Option<&Comparison>, shift: Option<&Shi
     let how = if e.fitted { format!("fitted by least squares over {} pixels", e.pixels) } else { "given".to_string() };
     let _ = write!(h, "Exposure: photo × {:.4e} ({how}). ", e.scale);
     if let Some(s) = shift {
-        let _ = write!(h, "Registration: the photo is shifted by ({:+.2}, {:+.2}) px relative to the render (correlation {:.3} after the shift). ", s.dx, s.dy, s.correlation);
+        let _ = write!(
+            h,
+            "Registration: the photo is shifted by ({:+.2}, {:+.2}) px relative to the render (correlation {:.3} after the shift). ",
+            s.dx, s.dy, s.correlation
+        );
     }
     if camera.unusable.count > 0 {
         let _ = write!(h, "{} photo pixels unusable (NaN, or shifted out of the photo), left out. ", camera.unusable.count);
@@ -303,7 +410,9 @@ fn table(camera: &Comparison, luminance: Option<&Comparison>, shift: Option<&Shi
             None => "none (no variance to judge noise by)",
         }
     );
-    h.push_str("<table>\n<tr><th>channels</th><th>region</th><th>pixels</th><th>metric</th><th>value</th><th>unit</th><th>noise floor</th><th>ε or window</th></tr>\n");
+    h.push_str(
+        "<table>\n<tr><th>channels</th><th>region</th><th>pixels</th><th>metric</th><th>value</th><th>unit</th><th>noise floor</th><th>ε or window</th></tr>\n",
+    );
     for (channels, c) in [("camera RGB", Some(camera)), ("luminance Y", luminance)] {
         for r in c.iter().flat_map(|c| &c.regions) {
             for m in &r.metrics {
@@ -367,14 +476,41 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         ExposureChoice::Scale(s) => ExposureParam::Scale(*s),
     };
     let regions = c.regions.iter().filter_map(|r| Some((r.name()?.to_string(), r.shape()?))).collect();
-    let metrics = match &c.metrics {
+    let metrics: Vec<String> = match &c.metrics {
         Some(list) => list.iter().map(|m| m.value.clone()).collect(),
         None => METRICS.iter().map(|m| m.to_string()).collect(),
     };
+    let colour = colour_params(p, &metrics)?;
+    if colour.is_some() && !deps.iter().any(|(role, _)| *role == CALIBRATE) {
+        deps.push((CALIBRATE, p.planned[CALIBRATE]));
+    }
     let photo = p.resolve(&c.photo.value);
-    let params = CompareParams { photo: c.photo.value.clone(), linearise, exposure, register: c.register, regions, metrics };
+    let params = CompareParams { photo: c.photo.value.clone(), linearise, exposure, register: c.register, regions, metrics, colour };
     p.add("compare", Box::new(CompareStage { params, photo }), deps);
     Ok(())
+}
+
+/// The chart, lamp and calibration chart of ΔE00, when `delta_e2000` is kept, the scene has
+/// a chart object and the manifest a planned calibration; else `None` (the metric's note
+/// then says why it is missing). The lamp is `compare.lamp`, or the calibration's first.
+fn colour_params(p: &mut Planner, metrics: &[String]) -> anyhow::Result<Option<ColourParams>> {
+    let manifest = p.manifest;
+    let (Some(c), Some(scene), Some(cal)) = (&manifest.compare, &manifest.scene, &manifest.calibrate) else {
+        return Ok(None);
+    };
+    let chart = scene.objects.iter().enumerate().find(|(_, o)| o.chart.is_some()).map(|(i, o)| o.name.clone().unwrap_or_else(|| format!("object {}", i + 1)));
+    let Some(chart) = chart.filter(|_| kept("delta_e2000", metrics) && p.planned.contains_key(CALIBRATE)) else {
+        return Ok(None);
+    };
+    let lamp = match (&c.lamp, &cal.photos, &manifest.photograph) {
+        (Some(l), _, _) => l,
+        (None, PhotoSource::Files(files), _) => &files.first().context("the calibration has no photographs")?.lamp,
+        (None, PhotoSource::Photograph, Some(ph)) => ph.lamps.first().context("the photograph section has no lamps")?,
+        (None, PhotoSource::Photograph, None) => anyhow::bail!("`photos: photograph` needs a `photograph:` section"),
+    };
+    let spectrum = p.spectrum(&lamp.value).map_err(located(lamp, "compare: lamp"))?;
+    let reflectances = cal.chart.patches().iter().map(|p| p.reflectance.clone()).collect();
+    Ok(Some(ColourParams { chart, lamp: (lamp.value.clone(), spectrum), reflectances }))
 }
 
 #[cfg(test)]
@@ -438,11 +574,25 @@ mod tests {
 
     /// Parameters with every metric, no regions and no registration.
     fn base(exposure: ExposureParam) -> CompareParams {
-        CompareParams { photo: "photo.exr".into(), linearise: Linearise::Default, exposure, register: false, regions: Vec::new(), metrics: METRICS.iter().map(|m| m.to_string()).collect() }
+        CompareParams {
+            photo: "photo.exr".into(),
+            linearise: Linearise::Default,
+            exposure,
+            register: false,
+            regions: Vec::new(),
+            metrics: METRICS.iter().map(|m| m.to_string()).collect(),
+            colour: None,
+        }
     }
 
     /// [`execute`] with every metric; its comparison.json, having checked the figures.
-    fn run(dir: &Path, photo: &Path, exposure: ExposureParam, register: bool, regions: Vec<(String, Shape)>) -> (serde_json::Value, serde_json::Map<String, serde_json::Value>) {
+    fn run(
+        dir: &Path,
+        photo: &Path,
+        exposure: ExposureParam,
+        register: bool,
+        regions: Vec<(String, Shape)>,
+    ) -> (serde_json::Value, serde_json::Map<String, serde_json::Value>) {
         let (out, meta) = execute(dir, CompareParams { register, regions, ..base(exposure) }, photo).unwrap();
         for f in ["side_by_side.png", "relative_difference.svg", "relative_difference_histogram.svg", "z_histogram.svg", "comparison.html"] {
             assert!(out.path().join("report").join(f).is_file(), "{f}");
@@ -524,7 +674,8 @@ mod tests {
         assert_eq!(json["edge_pixels"]["ball"], 24);
         assert_eq!(json["exposure"]["pixels"], 15 * 24);
         assert!(meta.contains_key("ball.relative_mse") && meta.contains_key("luminance.ball.rmse"));
-        let params = CompareParams { regions: vec![("b".into(), Shape::Object("bal".into()))], metrics: vec!["rmse".into()], ..base(ExposureParam::Scale(1.0)) };
+        let params =
+            CompareParams { regions: vec![("b".into(), Shape::Object("bal".into()))], metrics: vec!["rmse".into()], ..base(ExposureParam::Scale(1.0)) };
         let e = format!("{:#}", execute(dir.path(), params, &dir.path().join("render.exr")).unwrap_err());
         assert!(e.contains("no object \"bal\" (did you mean `ball`?) (its objects: floor, ball)"), "{e}");
     }
