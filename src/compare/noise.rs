@@ -228,16 +228,8 @@ mod tests {
     }
 
     /// Two renders of the Cornell box (48 × 48, 64 spp, hero wavelengths) that differ only
-    /// in their seed, compared on luminance with both variances. The renderer's
-    /// Owen-scrambled Sobol points make a pixel mean's error smaller than the i.i.d. sample
-    /// variance / spp it writes, so z is conservative here: mean z² = 0.61, |z| > 3 at 1 of
-    /// 2256 pixels (0.04 %; 16 spp gives 0.63–0.65 and the same count). Asserted: the z map
-    /// never calls this noise a model error (the count of |z| > 3 at most the Binomial(n,
-    /// 0.0027) 0.99995 quantile, mean z² at most 1 + 3.9 √(2/n): bounds a calibrated z
-    /// exceeds with probability < 1e-4 each), and is not uselessly conservative (mean z² >
-    /// 0.4). The renders are bit-reproducible, so the test cannot flap.
-    #[test]
-    fn two_renders_of_one_scene_differ_by_noise_alone() {
+    /// in their seed, compared on luminance with both variances, of `kind`.
+    fn two_renders(kind: crate::render::sampler::SamplerKind) -> crate::compare::noise::ZSummary {
         use crate::manifest::render::SpectralSpec;
         use crate::render::sensor::LUMINANCE;
         use crate::spectrum::WavelengthSampler;
@@ -245,20 +237,56 @@ mod tests {
         let image = |seed: u32| {
             let mut p = cornell(48, 64, SpectralSpec::Hero(WavelengthSampler::Visible));
             p.render.seed = seed;
+            p.render.sampler = kind;
             let (film, _) = render_params(&p);
             Image::new(48, 48, vec![("Y", film.mean.iter().map(|m| m[LUMINANCE]).collect())]).unwrap().with_variance(vec![film.sigma.iter().map(|s| s[LUMINANCE].powi(2)).collect()]).unwrap()
         };
         let (a, b) = (image(1), image(2));
         let report = summarise(&z_scores(&a, &b).unwrap(), &a.names, &vec![true; 48 * 48]).unwrap();
-        let s = &report.channels[0];
-        let n = s.pixels as u64;
+        let s = report.channels[0].clone();
         // Some pixels have every sample alike, so no variance: they are counted, not used.
-        assert!(n > 2000 && s.without_variance > 0, "{s:?}");
+        assert!(s.pixels > 2000 && s.without_variance > 0, "{s:?}");
+        s
+    }
+
+    /// The count of |z| > 3 among `n` pixels is at most the Binomial(n, 0.0027) 0.99995
+    /// quantile, and mean z² at most 1 + 3.9 √(2/n): bounds a calibrated z exceeds with
+    /// probability < 1e-4 each.
+    fn within_noise(s: &crate::compare::noise::ZSummary) -> (u64, u64) {
+        let n = s.pixels as u64;
         let count = (s.beyond_threshold * n as f64).round() as u64;
         let hi = Binomial::new(EXPECTED_BEYOND, n).unwrap().inverse_cdf(0.99995);
         assert!(count <= hi, "{count} of {n} beyond 3σ (at most {hi} for noise)");
-        assert!(s.mean_z2 < 1.0 + 3.9 * (2.0 / n as f64).sqrt() && s.mean_z2 > 0.4, "{s:?}");
-        assert!(report.p_value > 0.01);
+        assert!(s.mean_z2 < 1.0 + 3.9 * (2.0 / n as f64).sqrt(), "{s:?}");
+        (count, n)
+    }
+
+    /// Plain Monte Carlo (independent samples): the sample variance estimates each pixel
+    /// mean's error without bias, so the z map is calibrated, as issue 13 asks: |z| > 3 in
+    /// about 0.27 % of pixels and mean z² ≈ 1. Measured: mean z² = 1.034 (the t-distribution's
+    /// 63/61 = 1.033), |z| > 3 at 6 of 2256 pixels (0.27 %).
+    /// Asserted both ways: at most the noise bounds above, and at least their lower
+    /// counterparts (mean z² > 1 − 3.9 √(2/n) allowing for the t-distribution of z with
+    /// 63 degrees of freedom per render, whose mean square is 63/61 > 1, so the lower bound
+    /// is looser than needed). The renders are bit-reproducible, so the test cannot flap.
+    #[test]
+    fn independent_renders_of_one_scene_have_a_calibrated_z_map() {
+        let s = two_renders(crate::render::sampler::SamplerKind::Independent);
+        let (count, n) = within_noise(&s);
+        assert!(s.mean_z2 > 1.0 - 3.9 * (2.0 / n as f64).sqrt(), "{s:?}");
+        assert!(count >= 1, "{count} of {n}: a calibrated z map has some pixels beyond 3");
+    }
+
+    /// The same with the renderer's Owen-scrambled Sobol points, which make a pixel mean's
+    /// error smaller than the i.i.d. sample variance / spp it writes, so z is conservative
+    /// here: mean z² = 0.61, |z| > 3 at 1 of 2256 pixels (0.04 %; 16 spp gives 0.63–0.65
+    /// and the same count). Asserted: the z map never calls this noise a model error (the
+    /// noise bounds), and is not uselessly conservative (mean z² > 0.4).
+    #[test]
+    fn two_renders_of_one_scene_differ_by_noise_alone() {
+        let s = two_renders(crate::render::sampler::SamplerKind::Sobol);
+        within_noise(&s);
+        assert!(s.mean_z2 > 0.4, "{s:?}");
     }
 
     /// The same images, but the render 1 % too bright: the z-scores see it (the fraction

@@ -6,6 +6,7 @@
 //!   spp: 256                   # ≥ 1
 //!   max_depth: 8               # path segments, as Mitsuba counts them; ≥ 1
 //!   spectral: {bins: {count: 16, lo_nm: 380, hi_nm: 780}}    # or {hero: visible}
+//!   sampler: sobol             # Owen-scrambled Sobol points (default), or independent
 //!   exposure: {scale: 1.0}     # or {camera_equation: {f_number: 8, exposure_time_s: 0.01, transmittance: 1}}
 //! ```
 //!
@@ -19,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use super::check::{Check, CheckCx};
 use crate::render::image::SUPPORTED_LENGTHS;
 use crate::render::integrator::Strategy;
+use crate::render::sampler::SamplerKind;
 use crate::render::sensor::Exposure;
 use crate::spectrum::{BoxBins, Observer, WavelengthSampler};
 
@@ -39,6 +41,9 @@ pub struct RenderSection {
     /// Seed of the sample streams.
     #[serde(default)]
     pub seed: u32,
+    /// Sobol points or independent uniforms (`crate::render::sampler`).
+    #[serde(default, skip_serializing_if = "SamplerKind::is_sobol")]
+    pub sampler: SamplerKind,
     /// What a path carries.
     pub spectral: SpectralSpec,
     /// Direct-light estimators.

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::camera::Camera;
 use super::integrator::{Counters, PathTracer};
 use super::object_id::{FirstHits, PixelObject};
-use super::sampler::{PixelSampler, SET_CAMERA, SET_WAVELENGTH};
+use super::sampler::{PixelSampler, SET_CAMERA, SET_WAVELENGTH, SamplerKind};
 
 /// Tile side in pixels.
 const TILE: u32 = 16;
@@ -20,6 +20,8 @@ pub struct Sampling {
     pub spp: u32,
     /// Seed of every pixel's sample stream.
     pub seed: u32,
+    /// Sobol points or independent uniforms.
+    pub kind: SamplerKind,
 }
 
 /// A rendered image of K channels: per-pixel means, the standard error of each mean,
@@ -111,7 +113,7 @@ fn render_pixel<const N: usize, const K: usize>(
 ) -> PixelSum<K> {
     let mut acc = PixelSum { sum: [0.0; K], sum_sq: [0.0; K], hits: FirstHits::default() };
     for s in 0..sampling.spp {
-        let sampler = PixelSampler::new(x, y, s, sampling.seed);
+        let sampler = PixelSampler::of_kind(sampling.kind, x, y, s, sampling.seed);
         let [px, py, lx, ly] = sampler.get4(SET_CAMERA);
         let lambdas = tracer.setup.sample(|| sampler.get4(SET_WAVELENGTH)[0]);
         let ray = camera.ray(x, y, [px, py], [lx, ly]);

@@ -278,7 +278,7 @@ pub(crate) mod tests {
         let setup = SpectralSetup::<N, 1>::new(repr, [mean_response()]);
         let prepared = scene.prepare(&setup);
         let tracer = PathTracer { scene, prepared: &prepared, setup: &setup, transport };
-        render(&tracer, camera, Sampling { spp, seed: 1 }, &|_| {})
+        render(&tracer, camera, Sampling { spp, seed: 1, kind: Default::default() }, &|_| {})
     }
 
     /// The camera inside a closed sphere of albedo ρ emitting L_e from its inside.
@@ -359,7 +359,7 @@ mod strategy_tests {
         let prepared = scene.prepare(&setup);
         let tracer = PathTracer { scene: &scene, prepared: &prepared, setup: &setup, transport: Transport { max_depth: 5, rr_depth: 3, strategy } };
         let camera = Camera::look_at(DVec3::new(0.5, 0.4, 0.05), DVec3::new(0.5, 0.5, 1.0), DVec3::Y, 90.0, 8, 8, None).unwrap();
-        render(&tracer, &camera, Sampling { spp, seed: 3 }, &|_| {}).0
+        render(&tracer, &camera, Sampling { spp, seed: 3, kind: Default::default() }, &|_| {}).0
     }
 
     /// BSDF sampling only, light sampling only and MIS estimate the same image: their means

@@ -587,7 +587,7 @@ impl Stage for RenderStage {
             &camera,
             repr,
             sensor::responses(&sensitivities, p.render.observer),
-            Sampling { spp, seed: p.render.seed },
+            Sampling { spp, seed: p.render.seed, kind: p.render.sampler },
             transport,
             &|pixels| progress.inc(pixels * u64::from(spp)),
         )?;
@@ -685,6 +685,7 @@ pub(crate) mod tests {
                 max_depth: 8,
                 rr_depth: 5,
                 seed: 0,
+                sampler: Default::default(),
                 spectral,
                 strategy: Strategy::Mis,
                 exposure: None,
@@ -697,7 +698,7 @@ pub(crate) mod tests {
         let scene = build_scene(p, &|f| Path::new(DATA).join(f)).unwrap();
         let camera = build_camera(p).unwrap();
         let t = Transport { max_depth: p.render.max_depth, rr_depth: p.render.rr_depth, strategy: p.render.strategy };
-        let s = Sampling { spp: p.render.spp, seed: p.render.seed };
+        let s = Sampling { spp: p.render.spp, seed: p.render.seed, kind: p.render.sampler };
         render_image(&scene, &camera, representation(&p.render.spectral).unwrap(), sensor::responses(p.sensitivities.as_ref().unwrap(), p.render.observer), s, t, &|_| {}).unwrap()
     }
 
