@@ -321,6 +321,9 @@ pub fn check_sections(manifest: &Manifest, cx: &mut CheckCx) {
     }
     if let Some(photograph) = &manifest.photograph {
         photograph.check(cx);
+        if let Some(scene) = &photograph.scene {
+            scene.check_with(manifest, cx);
+        }
     }
     if let Some(calibrate) = &manifest.calibrate {
         calibrate.check_with(manifest.photograph.as_ref(), cx);

@@ -3,7 +3,8 @@
 //!
 //! ```yaml
 //! compare:
-//!   photo: photos/scene.png        # PNG, TIFF, JPEG or EXR, relative to the manifest
+//!   photo: photos/scene.png        # PNG, TIFF, JPEG or EXR, relative to the manifest;
+//!                                  # `photograph`: the `photograph.scene` stage's file
 //!   response: calibrate            # the calibration's inverse response; or {given: srgb},
 //!                                  # {given: linear}, {given: {gamma: {gamma: 2.2}}}, …
 //!   exposure: fit                  # least squares over the whole image; {fit_over: ball}; {scale: 0.5}
@@ -15,7 +16,9 @@
 //!   metrics: [relative_mse, smape, rmse, mean_ratio, delta_e2000, ssim, flip]   # default: all
 //! ```
 //!
-//! Without `response`, an EXR photo is linear as stored and a PNG, TIFF or JPEG is taken as
+//! `photo: photograph` takes the scene photograph of `photograph.scene`
+//! (`super::scene_photo`), which has the render's size; it needs that sub-section. Without
+//! `response`, an EXR photo is linear as stored and a PNG, TIFF or JPEG is taken as
 //! sRGB-encoded; a photomatch render EXR is always taken as it is. The photo's header is
 //! read here, so a photo of another size than `render.resolution`, or with an alpha
 //! channel, is refused by `validate`; so are regions that leave the image or cover no
@@ -38,6 +41,9 @@ use crate::compare::region::Region;
 /// The name of the region of the whole image.
 pub const WHOLE: &str = "image";
 
+/// The `photo` that names the scene photograph instead of a file.
+pub const PHOTOGRAPH: &str = "photograph";
+
 /// The metrics a `metrics:` list may name (`mean_ratio` stands for one per channel).
 pub const METRICS: &[&str] = &["relative_mse", "smape", "rmse", "mean_ratio", "delta_e2000", "ssim", "flip"];
 
@@ -45,7 +51,7 @@ pub const METRICS: &[&str] = &["relative_mse", "smape", "rmse", "mean_ratio", "d
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CompareSection {
-    /// The photograph (relative to the manifest).
+    /// The photograph (relative to the manifest), or [`PHOTOGRAPH`].
     pub photo: Spanned<String>,
     /// How its code values become linear; see the module doc for the default.
     #[serde(default)]
@@ -148,7 +154,11 @@ impl CompareSection {
         if self.response == Some(PhotoResponse::Calibrate) && manifest.calibrate.is_none() && !cx.left_out("calibrate") {
             cx.error_path("compare.response", "`response: calibrate` needs a `calibrate:` section in this manifest, whose inverse response linearises the photo");
         }
-        self.check_photo(resolution, cx);
+        if self.photo.value != PHOTOGRAPH {
+            self.check_photo(resolution, cx);
+        } else if manifest.photograph.as_ref().is_none_or(|p| p.scene.is_none()) && !cx.left_out("photograph") {
+            cx.error(&self.photo, "`photo: photograph` takes the scene photograph: it needs a `photograph:` section with a `scene:` sub-section (or give the photo's file)");
+        }
         let objects: Vec<String> =
             manifest.scene.iter().flat_map(|s| s.objects.iter().enumerate().map(|(i, o)| o.name.clone().unwrap_or_else(|| format!("object {}", i + 1)))).collect();
         let mut names = vec![WHOLE.to_string()];

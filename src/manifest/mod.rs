@@ -30,6 +30,7 @@ pub mod reads;
 pub mod render;
 pub mod report;
 pub mod scene;
+pub mod scene_photo;
 pub mod spectra;
 pub mod study;
 pub mod sweep;

@@ -36,7 +36,7 @@ use crate::compare::pair::Pair;
 use crate::compare::photo::{self, Response};
 use crate::compare::region::Region;
 use crate::compare::register::{self, Shift};
-use crate::manifest::compare::{ExposureChoice, METRICS, PhotoResponse, Shape, WHOLE, region};
+use crate::manifest::compare::{ExposureChoice, METRICS, PHOTOGRAPH, PhotoResponse, Shape, WHOLE, region};
 use crate::stage::{Stage, StageContext};
 
 /// How the photo is made linear, resolved at plan time.
@@ -78,12 +78,21 @@ pub enum ExposureParam {
     Scale(f64),
 }
 
+/// Where the stage finds the photo.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PhotoFile {
+    /// A file on disk.
+    Path(PathBuf),
+    /// The output of this name of the [`PHOTO`] input (the scene photograph).
+    Input(String),
+}
+
 /// The stage.
 pub struct CompareStage {
     /// Its parameters.
     pub params: CompareParams,
-    /// Where the photo is on disk.
-    pub photo: PathBuf,
+    /// Where the photo is.
+    pub photo: PhotoFile,
 }
 
 /// What `comparison.json` holds.
@@ -117,6 +126,8 @@ struct Definition {
 /// The `render` input's role; `calibrate` for the calibration's.
 const RENDER: &str = "render";
 const CALIBRATE: &str = "calibrate";
+/// The scene photograph's role, for `photo: photograph`.
+const PHOTO: &str = "photo";
 
 /// The part of the calibration's `fit.json` the comparison reads.
 #[derive(Deserialize)]
@@ -152,7 +163,10 @@ impl CompareStage {
             Linearise::Given(curve) => Response::Curves([curve.clone(), curve.clone(), curve.clone()]),
             Linearise::Calibrate => Response::Curves(ctx.input(CALIBRATE)?.read_json::<Fit>("fit.json")?.calibration.response),
         };
-        photo::read(&self.photo, &response)
+        match &self.photo {
+            PhotoFile::Path(path) => photo::read(path, &response),
+            PhotoFile::Input(name) => photo::read(ctx.input(PHOTO)?.file(name)?, &response),
+        }
     }
 
     /// The whole image, then each named region; the edge pixels of the object regions.
@@ -201,7 +215,10 @@ impl Stage for CompareStage {
     }
 
     fn files(&self) -> Vec<PathBuf> {
-        vec![self.photo.clone()]
+        match &self.photo {
+            PhotoFile::Path(path) => vec![path.clone()],
+            PhotoFile::Input(_) => Vec::new(),
+        }
     }
 
     fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
@@ -371,7 +388,14 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         Some(list) => list.iter().map(|m| m.value.clone()).collect(),
         None => METRICS.iter().map(|m| m.to_string()).collect(),
     };
-    let photo = p.resolve(&c.photo.value);
+    let photo = match (c.photo.value.as_str(), &manifest.photograph) {
+        (PHOTOGRAPH, Some(photograph)) => {
+            let format = photograph.scene.as_ref().context("`photo: photograph` needs a `photograph.scene` sub-section")?.format;
+            deps.push((PHOTO, *p.planned.get(super::scene_photo::ROLE).context("`photo: photograph` needs the scene photograph planned")?));
+            PhotoFile::Input(super::scene_photo::file_name(format))
+        }
+        _ => PhotoFile::Path(p.resolve(&c.photo.value)),
+    };
     let params = CompareParams { photo: c.photo.value.clone(), linearise, exposure, register: c.register, regions, metrics };
     p.add("compare", Box::new(CompareStage { params, photo }), deps);
     Ok(())
@@ -425,7 +449,7 @@ mod tests {
     /// Runs a compare stage of `params` on the photo `photo` against the render in `dir`:
     /// its output directory and metadata.
     fn execute(dir: &Path, params: CompareParams, photo: &Path) -> anyhow::Result<(tempfile::TempDir, serde_json::Map<String, serde_json::Value>)> {
-        let stage = CompareStage { params, photo: photo.to_path_buf() };
+        let stage = CompareStage { params, photo: PhotoFile::Path(photo.to_path_buf()) };
         let objects = dir.join("objects.json");
         std::fs::write(&objects, r#"{"objects": [{"id": 1, "name": "floor"}, {"id": 2, "name": "ball"}]}"#)?;
         let files = BTreeMap::from([("render.exr".to_string(), dir.join("render.exr")), ("objects.json".to_string(), objects)]);

@@ -12,6 +12,7 @@ pub mod compare;
 pub mod photograph;
 pub mod render;
 pub mod report;
+pub mod scene_photo;
 pub mod spectral_resolution;
 
 use std::collections::BTreeMap;
@@ -42,6 +43,9 @@ use crate::spectrum::Spectrum;
 pub struct Planner<'a> {
     /// The manifest being planned (after sweep values were applied).
     pub manifest: &'a Manifest,
+    /// The manifest as written, before any sweep value was applied (the scene photograph
+    /// renders it: one photograph for every variant).
+    pub written: &'a Manifest,
     /// The experiment's label: its name (the manifest's file stem), followed by the swept
     /// values for a sweep variant (`cornell[exponent=10]`). Stage labels start with it.
     pub experiment: &'a str,
@@ -121,16 +125,24 @@ pub type PlanFn = fn(&mut Planner) -> anyhow::Result<()>;
 pub const PLANNERS: &[(&str, PlanFn)] = &[
     ("spectral_resolution", spectral_resolution::plan),
     ("photograph", photograph::plan),
+    ("photograph", scene_photo::plan),
     ("calibrate", calibrate::plan),
     ("calibration_accuracy", calibration_accuracy::plan),
     ("render", render::plan),
     ("compare", compare::plan),
 ];
 
-/// Plans every stage one manifest (variant) asks for, resolving its paths through `reads`.
-/// An error that a planner did not locate is placed at the planner's section.
+/// Plans every stage a manifest without a sweep asks for: [`plan_variant`] of the manifest
+/// as its own variant.
 pub fn plan(manifest: &Manifest, reads: &mut Reads, experiment: &str, builder: &mut PlanBuilder) -> anyhow::Result<BTreeMap<String, NodeId>> {
-    let mut planner = Planner { manifest, experiment, builder, planned: BTreeMap::new(), reads };
+    plan_variant(manifest, manifest, reads, experiment, builder)
+}
+
+/// Plans every stage one variant `manifest` of the manifest `written` asks for, resolving
+/// its paths through `reads`. An error that a planner did not locate is placed at the
+/// planner's section.
+pub fn plan_variant(written: &Manifest, manifest: &Manifest, reads: &mut Reads, experiment: &str, builder: &mut PlanBuilder) -> anyhow::Result<BTreeMap<String, NodeId>> {
+    let mut planner = Planner { manifest, written, experiment, builder, planned: BTreeMap::new(), reads };
     for &(section, step) in PLANNERS {
         step(&mut planner).map_err(|e| if e.is::<LocatedError>() { e } else { SectionError { section, message: format!("{e:#}") }.into() })?;
     }
@@ -163,7 +175,7 @@ pub fn plan_experiment(exp: &Experiment, builder: &mut PlanBuilder) -> anyhow::R
     let mut variants = Vec::with_capacity(exp.variants.len());
     for v in &exp.variants {
         let label = if v.point.values.is_empty() { exp.name.clone() } else { format!("{}[{}]", exp.name, v.point.label()) };
-        let nodes = plan(&v.manifest, &mut reads, &label, builder).map_err(|e| match e.downcast::<SectionError>() {
+        let nodes = plan_variant(&exp.manifest, &v.manifest, &mut reads, &label, builder).map_err(|e| match e.downcast::<SectionError>() {
             Ok(s) => error_at(exp.locate(s.section), s.to_string()),
             Err(e) => e,
         })?;

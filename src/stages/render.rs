@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use super::{Planner, error_at, located};
 use crate::manifest::camera::CameraSection;
 use crate::manifest::render::{RenderSection, SpectralSpec};
-use crate::manifest::scene::{LampSpec, LightSpec, Quantity, ShapeSpec, TransformSpec, ViewSpec};
+use crate::manifest::scene::{LampSpec, LightSpec, Quantity, SceneSection, ShapeSpec, TransformSpec, ViewSpec};
 use crate::photometric::Lm63;
 use crate::render::camera::Camera;
 use crate::render::chart::{PATCHES, board_name, patch_name};
@@ -320,6 +320,15 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
             (None, vec![(CAMERA_INPUT, calibrate)])
         }
     };
+    let stage = stage(p, scene, render, sensitivities)?;
+    p.add("render", Box::new(stage), deps);
+    Ok(())
+}
+
+/// The render stage of `scene` and `render` through `sensitivities` (`None`: the
+/// [`CAMERA_INPUT`] stage's), its names and spectra resolved; for [`plan`] and for the
+/// scene photograph (`super::scene_photo`), which renders the manifest as written.
+pub fn stage(p: &mut Planner, scene: &SceneSection, render: &RenderSection, sensitivities: Option<Sensitivities>) -> anyhow::Result<RenderStage> {
     let mut materials = BTreeMap::new();
     for (name, m) in &scene.materials {
         let material = m.resolve(&mut |s| p.spectrum(s)).map_err(|(at, message)| error_at(at, format!("material {name:?}: {message}")))?;
@@ -409,9 +418,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         sensitivities,
         render: render.clone(),
     };
-    let stage = RenderStage { params, meshes };
-    p.add("render", Box::new(stage), deps);
-    Ok(())
+    Ok(RenderStage { params, meshes })
 }
 
 /// The spectral representation a section asks for.

@@ -1,0 +1,118 @@
+version: 1
+description: >
+  The photo-matching study: find the Phong exponent of a glossy sphere from a photograph.
+  A tabletop scene (a ColorChecker Classic of N. Ohta's measured reflectances at its real
+  size, a glossy grey sphere, a BK7 glass ball, a diffuse table and walls) lit by a
+  recessed LED downlight's measured IES distribution with an incandescent 2856 K spectrum,
+  seen by a 35 mm thin-lens camera at f/8. The photographs come from the `photograph`
+  stage: two chart photographs (CIE A and D65) calibrate the camera's sensitivities (in the
+  PCA prior of the other cameras) and response; one photograph of the scene, made with a
+  Phong exponent only that stage knows, is compared with the renders through the calibrated
+  camera at nine log-spaced exponents, over the sphere and the chart's patches.
+spectra:
+  A: {cie: A}
+  D65: {cie: D65}
+photograph:
+  camera: ../data/cameras/rawtoaces_nikon_d5100.csv
+  lamps: [A, D65]
+  chart: ohta
+  white_level: 0.85
+  noise: {shot: 0.005, read: 0.001}
+  response: srgb
+  format: png16
+  size: [480, 330]
+  seed: 1
+  scene:
+    truth: {scene.materials.ball.exponent: 180}
+    spp: 512
+    white_level: 0.9
+    white_quantile: 0.999
+    format: png8
+    seed: 7
+calibrate:
+  photos: photograph
+  chart: ohta
+  response: {greys: {order: 5}}
+  basis: {prior: {components: 2, cameras: ../data/cameras, exclude: [rawtoaces_nikon_d5100.csv]}}
+  wavelengths: [400, 720, 10]
+  reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv
+camera: {from: calibrate}
+scene:
+  units: millimetres
+  materials:
+    table: {lambertian: {reflectance: 0.45}}
+    wall: {lambertian: {reflectance: 0.7}}
+    ball: {phong: {diffuse: 0.2, specular: 0.4, exponent: 60}}
+    glass: {glass: {ior: {sellmeier: bk7}}}
+  objects:
+    - name: table
+      shape: {quad: {corners: [[-700, 0, -300], [-700, 0, 900], [700, 0, 900], [700, 0, -300]]}}
+      material: table
+    - name: back wall
+      shape: {quad: {corners: [[-700, 0, 900], [-700, 1200, 900], [700, 1200, 900], [700, 0, 900]]}}
+      material: wall
+    - name: side wall
+      shape: {quad: {corners: [[-700, 0, -300], [-700, 1200, -300], [-700, 1200, 900], [-700, 0, 900]]}}
+      material: wall
+    - name: chart
+      chart: {set: ohta, position: [-170, 112, 450], normal: [0, 0.15, -1], up: [0, 1, 0]}
+    - name: ball
+      shape: {sphere: {center: [140, 75, 300], radius: 75}}
+      material: ball
+    - name: glass ball
+      shape: {sphere: {center: [330, 45, 430], radius: 45}}
+      material: glass
+  lights:
+    - ies: {name: downlight, file: ../data/ies/rab_dled6r8y_recessed_downlight_axial.ies,
+            position: [0, 1100, 0], aim: [0, -1, 0], rotate_deg: 0, up: [0, 1, 0],
+            lamp: {blackbody: 2856}, scale: 1}
+  view:
+    position: [0, 380, -650]
+    look_at: [40, 90, 360]
+    up: [0, 1, 0]
+    focal_length_mm: 35
+    film_mm: 36
+    lens: {f_number: 8, focus_distance: 1000}
+render:
+  resolution: [240, 160]
+  spp: 64
+  max_depth: 6
+  rr_depth: 4
+  seed: 0
+  spectral: {bins: {count: 16, lo_nm: 400, hi_nm: 700}}
+  strategy: mis
+compare:
+  photo: photograph
+  response: calibrate
+  exposure: {fit_over: table}
+  regions:
+    - {object: ball}
+    - {object: table}
+    - {object: glass ball}
+    - {object: chart.patch_01}
+    - {object: chart.patch_02}
+    - {object: chart.patch_03}
+    - {object: chart.patch_04}
+    - {object: chart.patch_05}
+    - {object: chart.patch_06}
+    - {object: chart.patch_07}
+    - {object: chart.patch_08}
+    - {object: chart.patch_09}
+    - {object: chart.patch_10}
+    - {object: chart.patch_11}
+    - {object: chart.patch_12}
+    - {object: chart.patch_13}
+    - {object: chart.patch_14}
+    - {object: chart.patch_15}
+    - {object: chart.patch_16}
+    - {object: chart.patch_17}
+    - {object: chart.patch_18}
+    - {object: chart.patch_19}
+    - {object: chart.patch_20}
+    - {object: chart.patch_21}
+    - {object: chart.patch_22}
+    - {object: chart.patch_23}
+    - {object: chart.patch_24}
+  metrics: [relative_mse, smape, rmse, mean_ratio, delta_e2000, ssim]
+sweep:
+  scene.materials.ball.exponent: {from: 30, to: 1000, steps: 9, scale: log}
