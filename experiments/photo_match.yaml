@@ -23,10 +23,12 @@ photograph:
   size: [480, 330]
   seed: 1
   scene:
-    truth: {scene.materials.ball.exponent: 180}
+    truth: {scene.materials.ball.phong.exponent: 180}
     spp: 512
     white_level: 0.9
-    white_quantile: 0.999
+    # The brightest pixel (the sphere's highlight) at 90 % of clipping: a clipped highlight
+    # would hide the lobe's peak, which is what tells the exponent.
+    white_quantile: 1.0
     format: png8
     seed: 7
 calibrate:
@@ -42,7 +44,7 @@ scene:
   materials:
     table: {lambertian: {reflectance: 0.45}}
     wall: {lambertian: {reflectance: 0.7}}
-    ball: {phong: {diffuse: 0.2, specular: 0.4, exponent: 60}}
+    ball: {phong: {diffuse: 0.3, specular: 0.1, exponent: 60}}
     glass: {glass: {ior: {sellmeier: bk7}}}
   objects:
     - name: table
@@ -55,24 +57,24 @@ scene:
       shape: {quad: {corners: [[-700, 0, -300], [-700, 1200, -300], [-700, 1200, 900], [-700, 0, 900]]}}
       material: wall
     - name: chart
-      chart: {set: ohta, position: [-170, 112, 450], normal: [0, 0.15, -1], up: [0, 1, 0]}
+      chart: {set: ohta, position: [-150, 112, 450], normal: [0, 0.15, -1], up: [0, 1, 0]}
     - name: ball
       shape: {sphere: {center: [140, 75, 300], radius: 75}}
       material: ball
     - name: glass ball
-      shape: {sphere: {center: [330, 45, 430], radius: 45}}
+      shape: {sphere: {center: [270, 45, 420], radius: 45}}
       material: glass
   lights:
     - ies: {name: downlight, file: ../data/ies/rab_dled6r8y_recessed_downlight_axial.ies,
             position: [0, 1100, 0], aim: [0, -1, 0], rotate_deg: 0, up: [0, 1, 0],
             lamp: {blackbody: 2856}, scale: 1}
   view:
-    position: [0, 380, -650]
+    position: [0, 320, -300]
     look_at: [40, 90, 360]
     up: [0, 1, 0]
     focal_length_mm: 35
     film_mm: 36
-    lens: {f_number: 8, focus_distance: 1000}
+    lens: {f_number: 8, focus_distance: 700}
 render:
   resolution: [240, 160]
   spp: 64
@@ -115,4 +117,4 @@ compare:
     - {object: chart.patch_24}
   metrics: [relative_mse, smape, rmse, mean_ratio, delta_e2000, ssim]
 sweep:
-  scene.materials.ball.exponent: {from: 30, to: 1000, steps: 9, scale: log}
+  scene.materials.ball.phong.exponent: {from: 30, to: 1000, steps: 9, scale: log}

@@ -24,7 +24,7 @@ fn reduced() -> String {
         ("  spp: 64\n", "  spp: 8\n"),
         ("    spp: 512\n", "    spp: 64\n"),
         ("size: [480, 330]", "size: [240, 165]"),
-        ("scene.materials.ball.exponent: {from: 30, to: 1000, steps: 9, scale: log}", "scene.materials.ball.exponent: [40, 200, 1000]"),
+        ("scene.materials.ball.phong.exponent: {from: 30, to: 1000, steps: 9, scale: log}", "scene.materials.ball.phong.exponent: [40, 200, 1000]"),
     ] {
         assert!(text.contains(from), "photo_match.yaml no longer has `{from}`");
         text = text.replacen(from, to, 1);
@@ -65,7 +65,7 @@ fn the_reduced_study_recovers_the_neighbourhood_of_the_true_exponent() {
     assert_eq!(with_truth, ["photograph_scene"], "only the photograph stage writes the truth");
     let photo = records.iter().find(|r| r["kind"] == "photograph_scene").unwrap();
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(object(&d.join("cache"), &photo["outputs"]["truth.json"])).unwrap()).unwrap();
-    assert_eq!(truth["parameters"]["scene.materials.ball.exponent"], 180);
+    assert_eq!(truth["parameters"]["scene.materials.ball.phong.exponent"], 180);
     assert_eq!(truth["camera"], "rawtoaces_nikon_d5100");
     let png = image::open(object(&d.join("cache"), &photo["outputs"]["scene.png"])).unwrap();
     assert_eq!((png.color(), png.width(), png.height()), (image::ColorType::Rgb8, 96, 64));
@@ -74,7 +74,7 @@ fn the_reduced_study_recovers_the_neighbourhood_of_the_true_exponent() {
     let mut rows = csv.lines().map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
     let header = rows.next().unwrap();
     let column = |name: &str| header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
-    let (exponent, ball) = (column("scene.materials.ball.exponent"), column("compare.ball.relative_mse"));
+    let (exponent, ball) = (column("scene.materials.ball.phong.exponent"), column("compare.ball.relative_mse"));
     let table: Vec<(f64, f64)> = rows.map(|r| (r[exponent].parse().unwrap(), r[ball].parse().unwrap())).collect();
     let best = table.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
     assert_eq!(best.0, 200.0, "the ball's relative MSE is lowest at the exponent nearest the truth 180: {table:?}");

@@ -12,7 +12,7 @@
 //!   format: png16                  # png8 / png16 / tiff16 / exr
 //!   size: [480, 330]
 //!   seed: 1
-//!   scene: {truth: {scene.materials.ball.exponent: 180}, spp: 1024}   # also the scene: `super::scene_photo`
+//!   scene: {truth: {scene.materials.ball.phong.exponent: 180}, spp: 1024}   # also the scene: `super::scene_photo`
 //! calibrate:
 //!   photos: photograph             # or {files: [{file: a.png, lamp: A, exposure: 1.0, corners: [[x,y] ×4]}]}
 //!   chart: ohta

@@ -320,4 +320,16 @@ compare:
         let d = check_yaml(&manifest("  photo: missing.png\n"));
         assert!(d.len() == 1 && d[0].message.contains("missing.png"), "{d:#?}");
     }
+
+    /// `photo: photograph` without a `photograph.scene` is refused where it is written.
+    #[test]
+    fn photo_photograph_needs_the_scene_photograph() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/photo_match.yaml")).unwrap();
+        assert!(check_yaml(&text).is_empty());
+        let (start, end) = (text.find("  scene:\n    truth").unwrap(), text.find("calibrate:").unwrap());
+        let cut = format!("{}{}", &text[..start], &text[end..]);
+        let d = check_yaml(&cut);
+        let line = cut.lines().position(|l| l == "  photo: photograph").unwrap() as u64 + 1;
+        assert!(d.len() == 1 && d[0].line == line && d[0].message.contains("needs a `photograph:` section with a `scene:` sub-section"), "{d:#?}");
+    }
 }

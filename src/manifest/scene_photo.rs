@@ -6,7 +6,7 @@
 //!   camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # the true camera
 //!   ...                                                # the chart photographs' fields
 //!   scene:
-//!     truth: {scene.materials.ball.exponent: 180}      # set as a sweep sets a value
+//!     truth: {scene.materials.ball.phong.exponent: 180}      # set as a sweep sets a value
 //!     spp: 1024                    # the photo's render samples
 //!     white_level: 0.9             # exposure: the white_quantile of pixel values ↦ this fraction of clipping
 //!     white_quantile: 0.99         # of every pixel's largest channel (default 0.99)
@@ -118,7 +118,7 @@ mod tests {
     /// `photo_match.yaml` with its truth written as `truth`.
     fn with_truth(truth: &str) -> String {
         let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/photo_match.yaml")).unwrap();
-        let written = "truth: {scene.materials.ball.exponent: 180}";
+        let written = "truth: {scene.materials.ball.phong.exponent: 180}";
         assert!(text.contains(written), "photo_match.yaml no longer writes the truth as this test expects");
         text.replace(written, &format!("truth: {truth}"))
     }
@@ -128,14 +128,14 @@ mod tests {
     /// passes.
     #[test]
     fn a_truth_that_cannot_be_set_is_refused_where_it_is_written() {
-        assert!(check_yaml(&with_truth("{scene.materials.ball.exponent: 180}")).is_empty());
+        assert!(check_yaml(&with_truth("{scene.materials.ball.phong.exponent: 180}")).is_empty());
         let d = check_yaml(&with_truth("{scene.materials.bal.exponent: 180}"));
         assert!(d.len() == 1 && d[0].message.contains("cannot set `scene.materials.bal.exponent`: `scene.materials` has no field `bal` (did you mean `ball`?)"), "{d:#?}");
         let line = with_truth("").lines().position(|l| l.contains("truth: ")).unwrap() as u64 + 1;
         assert_eq!(d[0].line, line);
         let d = check_yaml(&with_truth("{render.spp: 4}"));
         assert!(d.len() == 1 && d[0].message.contains("its path starts with `scene.`"), "{d:#?}");
-        let d = check_yaml(&with_truth("{scene.materials.ball.exponent: lots}"));
+        let d = check_yaml(&with_truth("{scene.materials.ball.phong.exponent: lots}"));
         assert!(d.len() == 1 && d[0].message.contains("the value \"lots\" does not fit"), "{d:#?}");
     }
 }

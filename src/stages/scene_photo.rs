@@ -7,7 +7,7 @@
 //! to the format's codes (physics notes §1.6, as for the chart photographs).
 //!
 //! Outputs: the photograph `scene.png` (or `.tiff`, `.exr`: [`file_name`]) and `truth.json`
-//! (`{"parameters": {"scene.materials.ball.exponent": 180}, "camera": "<file stem>",
+//! (`{"parameters": {"scene.materials.ball.phong.exponent": 180}, "camera": "<file stem>",
 //! "exposure": t}`), the values the report and the fit compare their results with. The
 //! compare stage reads the photograph file only.
 
