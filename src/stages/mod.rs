@@ -260,8 +260,11 @@ mod tests {
                 lines[line - 1].replace_range(start..start + old.len(), bad);
                 let source = crate::manifest::Source { file: file.clone(), text: lines.join("\n") };
                 let d = crate::manifest::from_source(source, file.parent().unwrap().to_path_buf()).err().unwrap_or_else(|| panic!("{} = {bad} passed validation", entry.path)).0;
+                // A number where a spectrum name could stand (a material's `diffuse: 0.3`)
+                // is refused by the parser, in its words.
+                let refused = |m: &str| m.ends_with("every number in a manifest must be finite") || m.ends_with("is not a finite number");
                 assert!(
-                    d.iter().any(|d| (d.line, d.column) == (line as u64, column as u64) && d.message.ends_with("every number in a manifest must be finite")),
+                    d.iter().any(|d| (d.line, d.column) == (line as u64, column as u64) && refused(&d.message)),
                     "{} = {bad}: {d:#?}",
                     entry.path
                 );
