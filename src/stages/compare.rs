@@ -9,6 +9,8 @@
 //! (`compare::evaluate`; object regions from the render's object layer,
 //! `compare::objects`). The noise verdict takes each camera channel's variance from the
 //! render's `sigma` layer; a render EXR used as the photo is compared in luminance as well.
+//! With `photo: photograph` the photo is the scene photograph stage's file, its `photo`
+//! input, of which the stage reads that file only.
 //!
 //! Outputs: `comparison.json` (every metric per region with its unit and ε or window, the
 //! exposure, the shift, the edge pixels each object region left out, the z summaries and
@@ -83,7 +85,8 @@ pub enum ExposureParam {
 pub enum PhotoFile {
     /// A file on disk.
     Path(PathBuf),
-    /// The output of this name of the [`PHOTO`] input (the scene photograph).
+    /// The output of this name of the `photo` input (the scene photograph of
+    /// `super::scene_photo`, for `photo: photograph`).
     Input(String),
 }
 
