@@ -67,7 +67,10 @@ fn the_reduced_study_recovers_the_neighbourhood_of_the_true_exponent() {
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(object(&d.join("cache"), &photo["outputs"]["truth.json"])).unwrap()).unwrap();
     assert_eq!(truth["parameters"]["scene.materials.ball.phong.exponent"], 180);
     assert_eq!(truth["camera"], "rawtoaces_nikon_d5100");
-    let png = image::open(object(&d.join("cache"), &photo["outputs"]["scene.png"])).unwrap();
+    // The cache keeps objects without extensions: the format is the content's.
+    let png = image::ImageReader::open(object(&d.join("cache"), &photo["outputs"]["scene.png"])).unwrap().with_guessed_format().unwrap();
+    assert_eq!(png.format(), Some(image::ImageFormat::Png));
+    let png = png.decode().unwrap();
     assert_eq!((png.color(), png.width(), png.height()), (image::ColorType::Rgb8, 96, 64));
 
     let csv = std::fs::read_to_string(d.join("reports/study/sweep.csv")).unwrap();
