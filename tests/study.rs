@@ -10,7 +10,8 @@ use std::process::{Command, Output};
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 fn photomatch(dir: &Path, args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_photomatch")).current_dir(dir).env_remove("RUST_LOG").env_remove("PHOTOMATCH_CACHE").args(args).output().unwrap();
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_photomatch")).current_dir(dir).env_remove("RUST_LOG").env_remove("PHOTOMATCH_CACHE").args(args).output().unwrap();
     assert!(out.status.success(), "photomatch {args:?}: {}", String::from_utf8_lossy(&out.stderr));
     out
 }
@@ -57,7 +58,8 @@ fn the_reduced_study_recovers_the_neighbourhood_of_the_true_exponent() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::write(d.join("study.yaml"), reduced()).unwrap();
-    let first: serde_json::Value = serde_json::from_slice(&photomatch(d, &["run", "--json", "--cache", "cache", "--reports", "reports", "study.yaml"]).stdout).unwrap();
+    let first: serde_json::Value =
+        serde_json::from_slice(&photomatch(d, &["run", "--json", "--cache", "cache", "--reports", "reports", "study.yaml"]).stdout).unwrap();
     assert_eq!(first["failed"], 0, "{first}");
 
     let records = records(&d.join("cache"));
@@ -82,6 +84,7 @@ fn the_reduced_study_recovers_the_neighbourhood_of_the_true_exponent() {
     let best = table.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
     assert_eq!(best.0, 200.0, "the ball's relative MSE is lowest at the exponent nearest the truth 180: {table:?}");
 
-    let second: serde_json::Value = serde_json::from_slice(&photomatch(d, &["run", "--json", "--cache", "cache", "--reports", "reports", "study.yaml"]).stdout).unwrap();
+    let second: serde_json::Value =
+        serde_json::from_slice(&photomatch(d, &["run", "--json", "--cache", "cache", "--reports", "reports", "study.yaml"]).stdout).unwrap();
     assert_eq!((second["ran"].as_u64(), second["cached"].as_u64(), second["failed"].as_u64()), (Some(0), first["ran"].as_u64(), Some(0)), "{second}");
 }

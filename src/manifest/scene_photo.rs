@@ -130,7 +130,10 @@ mod tests {
     fn a_truth_that_cannot_be_set_is_refused_where_it_is_written() {
         assert!(check_yaml(&with_truth("{scene.materials.ball.phong.exponent: 180}")).is_empty());
         let d = check_yaml(&with_truth("{scene.materials.bal.exponent: 180}"));
-        assert!(d.len() == 1 && d[0].message.contains("cannot set `scene.materials.bal.exponent`: `scene.materials` has no field `bal` (did you mean `ball`?)"), "{d:#?}");
+        assert!(
+            d.len() == 1 && d[0].message.contains("cannot set `scene.materials.bal.exponent`: `scene.materials` has no field `bal` (did you mean `ball`?)"),
+            "{d:#?}"
+        );
         let line = with_truth("").lines().position(|l| l.contains("truth: ")).unwrap() as u64 + 1;
         assert_eq!(d[0].line, line);
         let d = check_yaml(&with_truth("{render.spp: 4}"));

@@ -80,7 +80,10 @@ pub fn exposure_for(camera: &Image, quantile: f64, level: f64) -> anyhow::Result
     anyhow::ensure!(!top.is_empty(), "the render has no pixels");
     top.sort_by(f64::total_cmp);
     let k = ((quantile * top.len() as f64).ceil() as usize).clamp(1, top.len()) - 1;
-    anyhow::ensure!(top[k] > 0.0, "the render is black at its {quantile} quantile: the photograph has no exposure to set; light the scene or raise `white_quantile`");
+    anyhow::ensure!(
+        top[k] > 0.0,
+        "the render is black at its {quantile} quantile: the photograph has no exposure to set; light the scene or raise `white_quantile`"
+    );
     Ok(level / top[k])
 }
 
