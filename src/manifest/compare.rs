@@ -3,7 +3,8 @@
 //!
 //! ```yaml
 //! compare:
-//!   photo: photos/scene.png        # PNG, TIFF, JPEG or EXR, relative to the manifest
+//!   photo: photos/scene.png        # PNG, TIFF, JPEG or EXR, relative to the manifest;
+//!                                  # `photograph`: the `photograph.scene` stage's file
 //!   response: calibrate            # the calibration's inverse response; or {given: srgb},
 //!                                  # {given: linear}, {given: {gamma: {gamma: 2.2}}}, …
 //!   exposure: fit                  # least squares over the whole image; {fit_over: ball}; {scale: 0.5}
@@ -23,7 +24,9 @@
 //! `chart:` object. With both, every patch of the chart gets its ΔE00, and their mean and
 //! largest are the metrics `chart.delta_e2000_mean` and `chart.delta_e2000_max`.
 //!
-//! Without `response`, an EXR photo is linear as stored and a PNG, TIFF or JPEG is taken as
+//! `photo: photograph` takes the scene photograph of `photograph.scene`
+//! (`super::scene_photo`), which has the render's size; it needs that sub-section. Without
+//! `response`, an EXR photo is linear as stored and a PNG, TIFF or JPEG is taken as
 //! sRGB-encoded; a photomatch render EXR is always taken as it is. The photo's header is
 //! read here, so a photo of another size than `render.resolution`, or with an alpha
 //! channel, is refused by `validate`; so are regions that leave the image or cover no
@@ -46,6 +49,9 @@ use crate::compare::region::Region;
 /// The name of the region of the whole image.
 pub const WHOLE: &str = "image";
 
+/// The `photo` that names the scene photograph instead of a file.
+pub const PHOTOGRAPH: &str = "photograph";
+
 /// The metrics a `metrics:` list may name (`mean_ratio` stands for one per channel).
 pub const METRICS: &[&str] = &["relative_mse", "smape", "rmse", "mean_ratio", "delta_e2000", "ssim", "flip"];
 
@@ -53,7 +59,7 @@ pub const METRICS: &[&str] = &["relative_mse", "smape", "rmse", "mean_ratio", "d
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CompareSection {
-    /// The photograph (relative to the manifest).
+    /// The photograph (relative to the manifest), or [`PHOTOGRAPH`].
     pub photo: Spanned<String>,
     /// How its code values become linear; see the module doc for the default.
     #[serde(default)]
@@ -160,7 +166,11 @@ impl CompareSection {
         if self.response == Some(PhotoResponse::Calibrate) && manifest.calibrate.is_none() && !cx.left_out("calibrate") {
             cx.error_path("compare.response", "`response: calibrate` needs a `calibrate:` section in this manifest, whose inverse response linearises the photo");
         }
-        self.check_photo(resolution, cx);
+        if self.photo.value != PHOTOGRAPH {
+            self.check_photo(resolution, cx);
+        } else if manifest.photograph.as_ref().is_none_or(|p| p.scene.is_none()) && !cx.left_out("photograph") {
+            cx.error(&self.photo, "`photo: photograph` takes the scene photograph: it needs a `photograph:` section with a `scene:` sub-section (or give the photo's file)");
+        }
         if let Some(lamp) = &self.lamp {
             cx.spectrum_ref(lamp);
         }
@@ -324,5 +334,17 @@ compare:
         assert!(d.len() == 1 && d[0].message.contains("the photo has 4 channels"), "{d:#?}");
         let d = check_yaml(&manifest("  photo: missing.png\n"));
         assert!(d.len() == 1 && d[0].message.contains("missing.png"), "{d:#?}");
+    }
+
+    /// `photo: photograph` without a `photograph.scene` is refused where it is written.
+    #[test]
+    fn photo_photograph_needs_the_scene_photograph() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/photo_match.yaml")).unwrap();
+        assert!(check_yaml(&text).is_empty());
+        let (start, end) = (text.find("  scene:\n    truth").unwrap(), text.find("calibrate:").unwrap());
+        let cut = format!("{}{}", &text[..start], &text[end..]);
+        let d = check_yaml(&cut);
+        let line = cut.lines().position(|l| l == "  photo: photograph").unwrap() as u64 + 1;
+        assert!(d.len() == 1 && d[0].line == line && d[0].message.contains("needs a `photograph:` section with a `scene:` sub-section"), "{d:#?}");
     }
 }

@@ -9,6 +9,8 @@
 //! (`compare::evaluate`; object regions from the render's object layer,
 //! `compare::objects`). The noise verdict takes each camera channel's variance from the
 //! render's `sigma` layer; a render EXR used as the photo is compared in luminance as well.
+//! With `photo: photograph` the photo is the scene photograph stage's file, its `photo`
+//! input, of which the stage reads that file only.
 //!
 //! Outputs: `comparison.json` (every metric per region with its unit and ε or window, the
 //! exposure, the shift, the edge pixels each object region left out, the z summaries and
@@ -42,7 +44,7 @@ use crate::compare::pixelwise::channel_means;
 use crate::compare::region::Region;
 use crate::compare::register::{self, Shift};
 use crate::manifest::calibrate::PhotoSource;
-use crate::manifest::compare::{ExposureChoice, METRICS, PhotoResponse, Shape, WHOLE, region};
+use crate::manifest::compare::{ExposureChoice, METRICS, PHOTOGRAPH, PhotoResponse, Shape, WHOLE, region};
 use crate::spectrum::{Sensitivities, Spectrum};
 use crate::stage::{Stage, StageContext};
 
@@ -120,12 +122,22 @@ pub enum ExposureParam {
     Scale(f64),
 }
 
+/// Where the stage finds the photo.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PhotoFile {
+    /// A file on disk.
+    Path(PathBuf),
+    /// The output of this name of the `photo` input (the scene photograph of
+    /// `super::scene_photo`, for `photo: photograph`).
+    Input(String),
+}
+
 /// The stage.
 pub struct CompareStage {
     /// Its parameters.
     pub params: CompareParams,
-    /// Where the photo is on disk.
-    pub photo: PathBuf,
+    /// Where the photo is.
+    pub photo: PhotoFile,
 }
 
 /// What `comparison.json` holds.
@@ -166,6 +178,8 @@ fn patch_names(object: &str) -> Vec<String> {
 /// The `render` input's role; `calibrate` for the calibration's.
 const RENDER: &str = "render";
 const CALIBRATE: &str = "calibrate";
+/// The scene photograph's role, for `photo: photograph`.
+const PHOTO: &str = "photo";
 
 /// The part of the calibration's `fit.json` the comparison reads.
 #[derive(Deserialize)]
@@ -201,7 +215,10 @@ impl CompareStage {
             Linearise::Given(curve) => Response::Curves([curve.clone(), curve.clone(), curve.clone()]),
             Linearise::Calibrate => Response::Curves(ctx.input(CALIBRATE)?.read_json::<Fit>("fit.json")?.calibration.response),
         };
-        photo::read(&self.photo, &response)
+        match &self.photo {
+            PhotoFile::Path(path) => photo::read(path, &response),
+            PhotoFile::Input(name) => photo::read(ctx.input(PHOTO)?.file(name)?, &response),
+        }
     }
 
     /// The whole image, then each named region, then the chart's patches when ΔE00 is
@@ -270,7 +287,10 @@ impl Stage for CompareStage {
     }
 
     fn files(&self) -> Vec<PathBuf> {
-        vec![self.photo.clone()]
+        match &self.photo {
+            PhotoFile::Path(path) => vec![path.clone()],
+            PhotoFile::Input(_) => Vec::new(),
+        }
     }
 
     fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
@@ -484,7 +504,14 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     if colour.is_some() && !deps.iter().any(|(role, _)| *role == CALIBRATE) {
         deps.push((CALIBRATE, p.planned[CALIBRATE]));
     }
-    let photo = p.resolve(&c.photo.value);
+    let photo = match (c.photo.value.as_str(), &manifest.photograph) {
+        (PHOTOGRAPH, Some(photograph)) => {
+            let format = photograph.scene.as_ref().context("`photo: photograph` needs a `photograph.scene` sub-section")?.format;
+            deps.push((PHOTO, *p.planned.get(super::scene_photo::ROLE).context("`photo: photograph` needs the scene photograph planned")?));
+            PhotoFile::Input(super::scene_photo::file_name(format))
+        }
+        _ => PhotoFile::Path(p.resolve(&c.photo.value)),
+    };
     let params = CompareParams { photo: c.photo.value.clone(), linearise, exposure, register: c.register, regions, metrics, colour };
     p.add("compare", Box::new(CompareStage { params, photo }), deps);
     Ok(())
@@ -561,7 +588,7 @@ mod tests {
     /// Runs a compare stage of `params` on the photo `photo` against the render in `dir`:
     /// its output directory and metadata.
     fn execute(dir: &Path, params: CompareParams, photo: &Path) -> anyhow::Result<(tempfile::TempDir, serde_json::Map<String, serde_json::Value>)> {
-        let stage = CompareStage { params, photo: photo.to_path_buf() };
+        let stage = CompareStage { params, photo: PhotoFile::Path(photo.to_path_buf()) };
         let objects = dir.join("objects.json");
         std::fs::write(&objects, r#"{"objects": [{"id": 1, "name": "floor"}, {"id": 2, "name": "ball"}]}"#)?;
         let files = BTreeMap::from([("render.exr".to_string(), dir.join("render.exr")), ("objects.json".to_string(), objects)]);
