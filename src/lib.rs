@@ -7,7 +7,8 @@
 //! outputs) → [`report`]. The physics lives in libraries that know nothing of the pipeline:
 //! [`spectrum`] (spectra and colorimetry), [`photometric`] (IES luminaire files), [`render`]
 //! (the path tracer), [`calibrate`] (camera response and sensitivities) and [`compare`]
-//! (render against photograph, with the render's noise in view); [`plot`] draws the x–y
+//! (render against photograph, with the render's noise in view), [`fit`] (a swept parameter
+//! fitted to a metric); [`plot`] draws the x–y
 //! figures stages put in their reports; every file a user names is opened through
 //! [`userfile`]; [`progress`] is what a long stage counts, shown as a bar or a log line.
 
@@ -17,6 +18,7 @@ pub mod cache;
 pub mod calibrate;
 pub mod compare;
 pub mod dag;
+pub mod fit;
 pub mod manifest;
 pub mod photometric;
 pub mod plot;

@@ -7,6 +7,12 @@
 //! says how many of its points are missing (an empty series reads "(no points)") and a
 //! warning is logged, so a curve never vanishes silently. Axis ranges cover the drawable
 //! points only. Nothing panics; the only error is plotters failing to draw.
+//!
+//! A metric over two parameters is a [`HeatMap`] ([`heatmap`]).
+
+pub mod heatmap;
+
+pub use heatmap::HeatMap;
 
 use std::ops::Range;
 use std::path::Path;
