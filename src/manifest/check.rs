@@ -349,6 +349,9 @@ pub fn check_sections(manifest: &Manifest, cx: &mut CheckCx) {
     if let Some(sweep) = &manifest.sweep {
         sweep.check(cx);
     }
+    if let Some(fit) = &manifest.fit {
+        fit.check_with(manifest, cx);
+    }
     if let Some(report) = &manifest.report {
         report.check(cx);
     }

@@ -234,11 +234,11 @@ pub fn region(name: &str, shape: &Shape, width: u32, height: u32) -> anyhow::Res
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use crate::stages::calibrate::tests::check_yaml;
 
     /// A manifest in `experiments/` rendering 16 × 12 pixels, with `compare` appended.
-    fn manifest(compare: &str) -> String {
+    pub(crate) fn manifest(compare: &str) -> String {
         format!(
             "version: 1
 camera: {{csv: {{file: ../data/cameras/rawtoaces_nikon_d810.csv}}}}
@@ -263,7 +263,8 @@ compare:
         )
     }
 
-    fn photo(dir: &std::path::Path, name: &str, w: u32, h: u32) -> String {
+    /// A grey PNG `name` of `w × h` pixels in `dir`; its path.
+    pub(crate) fn photo(dir: &std::path::Path, name: &str, w: u32, h: u32) -> String {
         let path = dir.join(name);
         image::RgbImage::from_pixel(w, h, image::Rgb([100, 100, 100])).save(&path).unwrap();
         path.display().to_string()

@@ -23,6 +23,7 @@ pub mod chart;
 pub mod check;
 pub mod compare;
 pub mod diagnostics;
+pub mod fit;
 pub mod floats;
 pub mod material;
 pub mod parse;
@@ -89,6 +90,10 @@ pub struct Manifest {
     /// What the report shows.
     #[serde(default)]
     pub report: Option<report::ReportSection>,
+    /// Which swept parameters the report fits, by which metric. Not serialised, like the
+    /// sweep: it is no parameter of a variant's stages (the report's parameters hold it).
+    #[serde(default, skip_serializing)]
+    pub fit: Option<fit::FitSection>,
 }
 
 /// Largest manifest accepted; a manifest is a few kilobytes, so anything bigger is a mistake.
