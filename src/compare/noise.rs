@@ -22,7 +22,7 @@
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 use super::image::Image;
@@ -145,7 +145,7 @@ pub fn noise_draws<T>(reference: &Image, variance: &[Vec<f64>], mut score: impl 
 }
 
 /// Which way a metric gets better.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Better {
     /// An error: 0 is a match.

@@ -4,7 +4,8 @@
 //!
 //! Sections: the stage table (label, kind, key prefix, seconds of the run that made the
 //! result), the sweep table (one row per sweep point with the swept values and every
-//! scalar metric the variant's stages recorded; see [`sweep`]), metrics (each other stage's
+//! scalar metric the variant's stages recorded; see [`sweep`]), the fit of the swept
+//! parameter(s) to a metric (see [`fit`]), metrics (each other stage's
 //! scalar metadata) and figures (files the stages contributed; see
 //! [`crate::stages::report`] for the convention). A sweep's table is also written whole to
 //! [`SWEEP_CSV`] beside the page.
@@ -20,6 +21,7 @@
 //! the stages that finished, as usual.
 
 pub mod figure;
+pub mod fit;
 pub mod sweep;
 
 use serde::Serialize;
@@ -46,6 +48,9 @@ pub struct ReportData {
     pub stages: Vec<StageRow>,
     /// The sweep, if any.
     pub sweep: Option<SweepTable>,
+    /// The fit of the swept parameter(s), when the sweep has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fit: Option<fit::FitReport>,
     /// Embedded files.
     pub figures: Vec<Figure>,
     /// Figure files of sweep points a summarised sweep table does not show, left out.
@@ -130,7 +135,10 @@ pub fn render_html(data: &ReportData) -> anyhow::Result<String> {
     env.add_template("report.html", TEMPLATE)?;
     let summary = data.sweep.as_ref().map(SweepTable::summary).transpose()?.flatten();
     let kinds = (data.stages.len() > FULL_ROWS).then(|| kinds(&data.stages));
-    let html = env.get_template("report.html")?.render(minijinja::context! { r => data, summary => summary, kinds => kinds, csv => SWEEP_CSV })?;
+    // A summary has its plots; a table shown whole gets them here.
+    let plots = if summary.is_none() { data.sweep.as_ref().map(SweepTable::plots).transpose()?.map(|p| p.0) } else { None };
+    let fit_figure = data.fit.as_ref().map(fit::FitReport::figure).transpose()?.flatten();
+    let html = env.get_template("report.html")?.render(minijinja::context! { r => data, summary => summary, plots => plots, kinds => kinds, csv => SWEEP_CSV, fit_figure => fit_figure })?;
     Ok(html)
 }
 
@@ -146,6 +154,7 @@ mod tests {
             incomplete: None,
             stages: vec![StageRow { label: "demo/load".into(), kind: "load".into(), key: "0123456789ab".into(), seconds: 0.25, metrics: vec![("rows".into(), "24".into())], failure: None }],
             sweep: Some(SweepTable { columns: vec!["spp".into(), "render.error".into()], swept: 1, rows: vec![vec!["4".into(), "0.5".into()]] }),
+            fit: None,
             figures: vec![Figure { name: "plot".into(), body: Body::Svg { markup: "<svg></svg>".into() } }],
             figures_left_out: 0,
         }

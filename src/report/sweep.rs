@@ -2,21 +2,23 @@
 //! stages that point has of its own (`role.metric`), so it is points × metrics however the
 //! sweep grows. The report writes it whole to `sweep.csv` and `summary.json`; the page shows
 //! it whole up to [`FULL_ROWS`] rows, and past that a [`Summary`]: the first and last rows,
-//! the rows with the lowest and highest value of each numeric metric, and a plot of each
-//! numeric metric against the swept value, which together stay a few hundred kilobytes
-//! however many points the sweep has.
+//! the rows with the lowest and highest value of each numeric metric, which together stay a
+//! few hundred kilobytes however many points the sweep has. Whole or summarised, the page
+//! plots each numeric metric against the swept value ([`SweepTable::plots`]), on a log axis
+//! when the sweep is log-spaced.
 
 use std::fmt::Write as _;
 
 use serde::Serialize;
 
+use crate::fit::Spacing;
 use crate::plot::{Axis, Colour, Mark, Plot, Series};
 
 /// The most rows the page shows whole; a longer table is summarised.
 pub const FULL_ROWS: usize = 300;
 /// Rows shown from each end of a summarised table.
 const END_ROWS: usize = 5;
-/// Numeric metrics plotted in a summary; the rest are in `sweep.csv`.
+/// Numeric metrics plotted; the rest are in `sweep.csv`.
 pub const MAX_PLOTS: usize = 12;
 
 /// The sweep, aggregated into one table.
@@ -84,8 +86,17 @@ impl SweepTable {
     pub fn summary(&self) -> anyhow::Result<Option<Summary>> {
         let Some(shown) = self.shown_rows() else { return Ok(None) };
         let rows = shown.into_iter().map(|(i, why)| ShownRow { number: i + 1, why: why.join(", "), cells: self.rows[i].clone() }).collect();
+        let (plots, unplotted) = self.plots()?;
+        Ok(Some(Summary { rows, plots, unplotted }))
+    }
+
+    /// One plot (SVG markup) of each numeric metric against the swept value, at most
+    /// [`MAX_PLOTS`], and how many numeric metrics were not plotted. The horizontal axis
+    /// is logarithmic when the swept values are log-spaced ([`Spacing::of`]).
+    pub fn plots(&self) -> anyhow::Result<(Vec<String>, usize)> {
         let metrics = self.numeric_metrics();
         let (x_label, xs) = self.x_axis();
+        let log = self.swept > 0 && Spacing::of(&xs) == Spacing::Log;
         // A line through one swept value in order; dots when several values vary at once,
         // since neighbours along one of them are then not neighbours in the sweep.
         let mark = if self.swept == 1 { Mark::Line } else { Mark::Dots };
@@ -94,11 +105,12 @@ impl SweepTable {
             let mut points: Vec<(f64, f64)> = xs.iter().zip(values).filter_map(|(&x, &y)| Some((x, y?))).collect();
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
             let name = &self.columns[*c];
-            let mut plot = Plot::new(&format!("{name} over the sweep"), Axis::linear(&x_label, None), Axis::linear(name, None));
+            let x = if log { Axis::log(&x_label, None) } else { Axis::linear(&x_label, None) };
+            let mut plot = Plot::new(&format!("{name} over the sweep"), x, Axis::linear(name, None));
             plot.series.push(Series { name: name.clone(), colour: Colour::nth(0), mark, points });
             plots.push(plot.to_svg()?);
         }
-        Ok(Some(Summary { rows, plots, unplotted: metrics.len().saturating_sub(MAX_PLOTS) }))
+        Ok((plots, metrics.len().saturating_sub(MAX_PLOTS)))
     }
 
     /// The whole table as CSV (RFC 4180: a header line, then one line per row).

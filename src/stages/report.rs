@@ -26,6 +26,14 @@
 //! metadata (the input's stage key and the wall time of the run that made it); the report's
 //! stage table shows them, so the report is not [reproducible](Stage::reproducible).
 //!
+//! # The fit
+//!
+//! For a sweep with a fit (`crate::manifest::fit`), the report reads each point's
+//! `compare` stage's `comparison.json` for the metric's value, which way it is better and
+//! its noise floor's standard deviation (the Monte Carlo noise the fit's interval comes
+//! from), and any input's `truth.json` (`{"parameters": {PATH: VALUE, …}}`, what a
+//! `photograph` stage knows) for the true values; see [`crate::report::fit`].
+//!
 //! The report [tolerates failed inputs](Stage::tolerates_failed_inputs): when stages fail,
 //! it is still written, headed by what failed and why (see [`crate::report`]), with the
 //! figures and metrics of the stages that finished.
@@ -37,9 +45,12 @@ use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
 
 use super::PlannedVariant;
+use crate::compare::noise::Better;
 use crate::dag::{META_KEY, META_SECONDS, NodeId, PlanBuilder};
+use crate::manifest::fit::{COMPARE, FitSpec};
 use crate::manifest::{Experiment, Reads};
 use crate::report::figure::EXTENSIONS;
+use crate::report::fit::{FitReport, GridPoint};
 use crate::report::{Figure, ReportData, SWEEP_CSV, StageRow, SweepTable, cell_text, incomplete};
 use crate::stage::{Artifact, Stage, StageContext};
 
@@ -58,6 +69,10 @@ pub struct ReportParams {
     pub sweep: Option<SweepParams>,
     /// Captions of the manifest's `report.include` files (the files are `Stage::files`).
     pub includes: Vec<String>,
+    /// What the sweep's fit fits, when it has one (absent, not `null`, without: the keys of
+    /// reports without a fit stay as they were).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit: Option<FitSpec>,
 }
 
 /// The sweep as the report needs it.
@@ -112,6 +127,7 @@ pub fn plan(exp: &Experiment, variants: &[PlannedVariant], reads: &mut Reads, bu
             .collect(),
     });
     let report = exp.manifest.report.clone().unwrap_or_default();
+    let fit = sweep.as_ref().and_then(|_| FitSpec::of(&exp.manifest));
     let params = ReportParams {
         experiment: exp.name.clone(),
         title: report.title.clone().unwrap_or_else(|| exp.name.clone()),
@@ -119,6 +135,7 @@ pub fn plan(exp: &Experiment, variants: &[PlannedVariant], reads: &mut Reads, bu
         stages,
         sweep,
         includes: report.include.iter().map(|p| p.value.display().to_string()).collect(),
+        fit,
     };
     let includes = report.include.iter().map(|p| reads.resolve(&p.value)).collect();
     let deps: Vec<(String, NodeId)> = ids.iter().map(|&id| (label(id), id)).collect();
@@ -135,7 +152,8 @@ impl Stage for ReportStage {
         // 2: failed and skipped stages are shown (and the page's styles changed).
         // 3: sweep.csv; a sweep point's metrics only in the sweep table, summarised when
         // long; failure logs named relative to the cache.
-        3
+        // 4: the fit of a sweep.
+        4
     }
 
     fn params(&self) -> serde_json::Value {
@@ -198,6 +216,7 @@ impl Stage for ReportStage {
         if let Some(table) = &sweep {
             std::fs::write(ctx.out_dir().join(SWEEP_CSV), table.to_csv()).with_context(|| format!("writing {SWEEP_CSV}"))?;
         }
+        let fit = p.sweep.as_ref().zip(p.fit.as_ref()).map(|(s, spec)| fit(s, spec, ctx.inputs())).transpose()?;
         let data = ReportData {
             experiment: p.experiment.clone(),
             title: p.title.clone(),
@@ -205,6 +224,7 @@ impl Stage for ReportStage {
             incomplete: incomplete(&stages),
             stages,
             sweep,
+            fit,
             figures,
             figures_left_out,
         };
@@ -222,6 +242,78 @@ fn metrics(a: &Artifact) -> Vec<(String, String)> {
         .filter(|(k, v)| !k.starts_with("photomatch.") && !v.is_object() && !v.is_array())
         .map(|(k, v)| (k.clone(), cell_text(v)))
         .collect()
+}
+
+/// The part of a compare stage's `comparison.json` a fit reads.
+#[derive(Deserialize)]
+struct Comparison {
+    camera: CameraComparison,
+}
+
+#[derive(Deserialize)]
+struct CameraComparison {
+    regions: Vec<RegionMetrics>,
+}
+
+#[derive(Deserialize)]
+struct RegionMetrics {
+    region: String,
+    metrics: Vec<Metric>,
+}
+
+#[derive(Deserialize)]
+struct Metric {
+    name: String,
+    /// `null` when it was not finite.
+    value: Option<f64>,
+    better: Better,
+    noise: Option<NoiseFloor>,
+}
+
+#[derive(Deserialize)]
+struct NoiseFloor {
+    std_dev: Option<f64>,
+}
+
+/// The fit `spec` asks for over sweep `s`, from each point's compare stage among `inputs`
+/// (a point whose stage failed, or lacks the metric, is left out and counted) and the true
+/// values from any input's `truth.json`.
+fn fit(s: &SweepParams, spec: &FitSpec, inputs: &BTreeMap<String, Artifact>) -> anyhow::Result<FitReport> {
+    let columns: Vec<usize> = spec.parameters.iter().map(|p| s.paths.iter().position(|q| q == p).with_context(|| format!("the fitted parameter {p} is not swept"))).collect::<anyhow::Result<_>>()?;
+    let (mut points, mut left_out, mut better) = (Vec::new(), 0, Better::Lower);
+    for pt in &s.points {
+        let Some(artifact) = pt.roles.get(COMPARE).and_then(|label| inputs.get(label)) else {
+            left_out += 1;
+            continue;
+        };
+        let comparison: Comparison = artifact.read_json("comparison.json")?;
+        let metric = comparison.camera.regions.iter().filter(|r| r.region == spec.region).flat_map(|r| &r.metrics).find(|m| m.name == spec.metric);
+        let at: Option<Vec<f64>> = columns.iter().map(|&c| pt.values[c].as_f64()).collect();
+        match (metric, at) {
+            (Some(m @ Metric { value: Some(value), .. }), Some(at)) => {
+                better = m.better;
+                points.push(GridPoint { at, value: *value, noise: m.noise.as_ref().and_then(|n| n.std_dev).filter(|s| s.is_finite()) });
+            }
+            _ => left_out += 1,
+        }
+    }
+    let truth = truth(inputs)?;
+    let known = spec.parameters.iter().map(|p| truth.get(p).and_then(serde_json::Value::as_f64)).collect();
+    Ok(FitReport::build(spec, better, points, left_out, known))
+}
+
+/// The true parameter values any input's `truth.json` holds, by path (empty when none has).
+fn truth(inputs: &BTreeMap<String, Artifact>) -> anyhow::Result<serde_json::Map<String, serde_json::Value>> {
+    #[derive(Deserialize)]
+    struct Truth {
+        #[serde(default)]
+        parameters: serde_json::Map<String, serde_json::Value>,
+    }
+    let mut known = serde_json::Map::new();
+    for a in inputs.values().filter(|a| a.files.contains_key("truth.json")) {
+        known.extend(a.read_json::<Truth>("truth.json")?.parameters);
+    }
+    Ok(known)
 }
 
 /// One row per sweep point: the swept values, then each `role.metric` of its `own` stages.
