@@ -95,16 +95,8 @@ pub struct CurveFit {
 /// the module documentation.
 pub fn fit(samples: &[Sample]) -> anyhow::Result<CurveFit> {
     anyhow::ensure!(!samples.is_empty(), "no sweep point has a value of the metric to fit");
-    if let Some(s) = samples
-        .iter()
-        .find(|s| !(s.x.is_finite() && s.value.is_finite() && s.noise.is_finite() && s.noise >= 0.0))
-    {
-        anyhow::bail!(
-            "the sweep point at {} has metric {} ± {}: a fit needs finite values and a noise ≥ 0",
-            s.x,
-            s.value,
-            s.noise
-        );
+    if let Some(s) = samples.iter().find(|s| !(s.x.is_finite() && s.value.is_finite() && s.noise.is_finite() && s.noise >= 0.0)) {
+        anyhow::bail!("the sweep point at {} has metric {} ± {}: a fit needs finite values and a noise ≥ 0", s.x, s.value, s.noise);
     }
     let mut sorted = samples.to_vec();
     sorted.sort_by(|a, b| a.x.total_cmp(&b.x));
@@ -130,10 +122,7 @@ pub fn fit(samples: &[Sample]) -> anyhow::Result<CurveFit> {
         grid_value: sorted[grid].value,
         best: spacing.from_fit(best),
         refinement,
-        uncertainty: Interval {
-            low: low.min(high),
-            high: low.max(high),
-        },
+        uncertainty: Interval { low: low.min(high), high: low.max(high) },
     })
 }
 
@@ -160,11 +149,7 @@ fn refine(u: &[f64], f: &[f64]) -> (usize, f64, Refinement) {
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     let at = q * (sorted.len() - 1) as f64;
     let (k, t) = (at.floor() as usize, at.fract());
-    if k + 1 < sorted.len() {
-        sorted[k] + t * (sorted[k + 1] - sorted[k])
-    } else {
-        sorted[k]
-    }
+    if k + 1 < sorted.len() { sorted[k] + t * (sorted[k + 1] - sorted[k]) } else { sorted[k] }
 }
 
 #[cfg(test)]
@@ -203,32 +188,17 @@ mod tests {
         let right = fit(&samples(&xs, |x| -x, 0.0)).unwrap();
         assert_eq!((right.refinement, right.best), (Refinement::Edge, 4.0));
         let flat = fit(&samples(&xs, |_| 1.0, 0.0)).unwrap();
-        assert_eq!(
-            (flat.refinement, flat.best),
-            (Refinement::Edge, 1.0),
-            "the first of equal values is the best, here at the end"
-        );
+        assert_eq!((flat.refinement, flat.best), (Refinement::Edge, 1.0), "the first of equal values is the best, here at the end");
         let two = fit(&samples(&xs, |x| if x > 1.5 && x < 3.5 { 1.0 } else { 2.0 }, 0.0)).unwrap();
-        assert_eq!(
-            (two.refinement, two.best),
-            (Refinement::Parabola, 2.5),
-            "two equal minima: the vertex between them"
-        );
+        assert_eq!((two.refinement, two.best), (Refinement::Parabola, 2.5), "two equal minima: the vertex between them");
         let single = fit(&samples(&[7.0], |_| 1.0, 0.3)).unwrap();
-        assert_eq!(
-            (single.refinement, single.best, single.uncertainty),
-            (Refinement::Single, 7.0, Interval { low: 7.0, high: 7.0 })
-        );
+        assert_eq!((single.refinement, single.best, single.uncertainty), (Refinement::Single, 7.0, Interval { low: 7.0, high: 7.0 }));
     }
 
     #[test]
     fn bad_samples_are_refused_with_the_reason() {
         assert!(fit(&[]).unwrap_err().to_string().contains("no sweep point"));
-        let nan = [Sample {
-            x: 1.0,
-            value: f64::NAN,
-            noise: 0.0,
-        }];
+        let nan = [Sample { x: 1.0, value: f64::NAN, noise: 0.0 }];
         assert!(fit(&nan).unwrap_err().to_string().contains("finite"));
         let twice = samples(&[1.0, 2.0, 1.0], |x| x, 0.0);
         assert!(fit(&twice).unwrap_err().to_string().contains("two sweep points"));
@@ -251,14 +221,7 @@ mod tests {
         let (mut covered, mut covered_half) = (0, 0);
         for _ in 0..N {
             let truth = 2.5 + rand::Rng::random::<f64>(&mut rng);
-            let observed: Vec<Sample> = xs
-                .iter()
-                .map(|&x| Sample {
-                    x,
-                    value: (x - truth).powi(2) + sigma * normal(&mut rng),
-                    noise: sigma,
-                })
-                .collect();
+            let observed: Vec<Sample> = xs.iter().map(|&x| Sample { x, value: (x - truth).powi(2) + sigma * normal(&mut rng), noise: sigma }).collect();
             let f = fit(&observed).unwrap();
             covered += u64::from(f.uncertainty.contains(truth));
             let half = (f.uncertainty.high - f.uncertainty.low) / 4.0;
@@ -268,11 +231,7 @@ mod tests {
             let b = Binomial::new(0.6827, N).unwrap();
             (2.0 * b.cdf(k).min(1.0 - b.cdf(k.saturating_sub(1)))).min(1.0)
         };
-        eprintln!(
-            "covered {covered} of {N} (p = {:.3}); half-width interval {covered_half} (p = {:.2e})",
-            p_value(covered),
-            p_value(covered_half)
-        );
+        eprintln!("covered {covered} of {N} (p = {:.3}); half-width interval {covered_half} (p = {:.2e})", p_value(covered), p_value(covered_half));
         assert!(p_value(covered) > 1e-4, "{covered} of {N}");
         assert!(p_value(covered_half) < 1e-4, "the planted bug is caught: {covered_half} of {N}");
     }

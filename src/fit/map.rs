@@ -66,10 +66,7 @@ impl MetricMap {
                 "the sweep point ({x}, {y}) has metric {f} ± {s}: a fit needs finite values and a noise ≥ 0"
             );
             let (i, j) = (xs.partition_point(|&v| v < x), ys.partition_point(|&v| v < y));
-            anyhow::ensure!(
-                values[i][j].is_none(),
-                "the parameters take the values ({x}, {y}) at two sweep points; a fit needs each pair once"
-            );
+            anyhow::ensure!(values[i][j].is_none(), "the parameters take the values ({x}, {y}) at two sweep points; a fit needs each pair once");
             values[i][j] = Some(f);
             noise[i][j] = s;
         }
@@ -78,10 +75,7 @@ impl MetricMap {
 
     /// The values as `(i, j, value)`, in row order.
     fn cells(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
-        self.values
-            .iter()
-            .enumerate()
-            .flat_map(|(i, row)| row.iter().enumerate().filter_map(move |(j, v)| v.map(|v| (i, j, v))))
+        self.values.iter().enumerate().flat_map(|(i, row)| row.iter().enumerate().filter_map(move |(j, v)| v.map(|v| (i, j, v))))
     }
 }
 
@@ -89,23 +83,13 @@ impl MetricMap {
 pub fn fit(map: &MetricMap) -> anyhow::Result<MapFit> {
     let (bi, bj, value) = map
         .cells()
-        .fold(
-            None,
-            |best: Option<(usize, usize, f64)>, c| if best.is_some_and(|b| b.2 <= c.2) { best } else { Some(c) },
-        )
+        .fold(None, |best: Option<(usize, usize, f64)>, c| if best.is_some_and(|b| b.2 <= c.2) { best } else { Some(c) })
         .ok_or_else(|| anyhow::anyhow!("no sweep point has a value of the metric to fit"))?;
     let sigma = map.noise[bi][bj];
-    let region: Vec<[usize; 2]> = map
-        .cells()
-        .filter(|&(i, j, v)| v - value <= map.noise[i][j].hypot(sigma))
-        .map(|(i, j, _)| [i, j])
-        .collect();
+    let region: Vec<[usize; 2]> = map.cells().filter(|&(i, j, v)| v - value <= map.noise[i][j].hypot(sigma)).map(|(i, j, _)| [i, j]).collect();
     let span = |values: &[f64], k: usize| {
         let of = region.iter().map(|c| values[c[k]]);
-        Interval {
-            low: of.clone().fold(f64::INFINITY, f64::min),
-            high: of.fold(f64::NEG_INFINITY, f64::max),
-        }
+        Interval { low: of.clone().fold(f64::INFINITY, f64::min), high: of.fold(f64::NEG_INFINITY, f64::max) }
     };
     Ok(MapFit {
         spacing: [Spacing::of(&map.xs), Spacing::of(&map.ys)],
@@ -154,12 +138,7 @@ mod tests {
     #[test]
     fn bad_points_are_refused() {
         assert!(fit(&MetricMap::from_points(&[]).unwrap()).unwrap_err().to_string().contains("no sweep point"));
-        assert!(
-            MetricMap::from_points(&[(1.0, 1.0, 0.0, 0.0), (1.0, 1.0, 1.0, 0.0)])
-                .unwrap_err()
-                .to_string()
-                .contains("two sweep points")
-        );
+        assert!(MetricMap::from_points(&[(1.0, 1.0, 0.0, 0.0), (1.0, 1.0, 1.0, 0.0)]).unwrap_err().to_string().contains("two sweep points"));
         assert!(MetricMap::from_points(&[(1.0, 1.0, f64::NAN, 0.0)]).unwrap_err().to_string().contains("finite"));
     }
 }

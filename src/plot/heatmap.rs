@@ -68,23 +68,15 @@ impl HeatMap {
     /// The SVG document.
     pub fn to_svg(&self) -> anyhow::Result<String> {
         let mut svg = String::new();
-        self.draw(&mut svg)
-            .map_err(|e| anyhow::anyhow!("drawing the heat map \"{}\": {e}", self.title))?;
+        self.draw(&mut svg).map_err(|e| anyhow::anyhow!("drawing the heat map \"{}\": {e}", self.title))?;
         Ok(svg)
     }
 
     fn draw(&self, svg: &mut String) -> Result<(), Box<dyn std::error::Error>> {
         let scale = self.scale();
-        let bar_axis = Axis {
-            label: self.metric.clone(),
-            unit: None,
-            scale,
-        };
+        let bar_axis = Axis { label: self.metric.clone(), unit: None, scale };
         let g = |v: f64| if scale == Scale::Log { v.log10() } else { v };
-        let (lo, hi) = self
-            .finite()
-            .map(g)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = self.finite().map(g).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
         let t = |v: f64| if hi > lo { (g(v) - lo) / (hi - lo) } else { 0.5 };
         let root = SVGBackend::with_string(svg, SIZE).into_drawing_area();
         root.fill(&WHITE)?;
@@ -93,11 +85,7 @@ impl HeatMap {
         let label = |values: &[f64], v: f64| {
             let k = v.round();
             let span = values.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < values.len() {
-                tick_label(values[k as usize], span)
-            } else {
-                String::new()
-            }
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < values.len() { tick_label(values[k as usize], span) } else { String::new() }
         };
         let (x_label, y_label) = (|v: &f64| label(&self.xs, *v), |v: &f64| label(&self.ys, *v));
         let mut chart = ChartBuilder::on(&left)
@@ -142,43 +130,19 @@ impl HeatMap {
                 .label(text.as_str())
                 .legend(|(x, y)| Cross::new((x + 5, y), 5, BLACK.stroke_width(1)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
         // The colour bar: the same colours against the metric's values on its own axis.
         let back = |u: f64| if scale == Scale::Log { 10f64.powf(u) } else { u };
         let (lo, hi) = if hi > lo { (lo, hi) } else { (lo - 0.5, hi + 0.5) };
-        let steps: Vec<(f64, f64)> = (0..BAR_STEPS)
-            .map(|k| {
-                (
-                    back(lo + (hi - lo) * k as f64 / BAR_STEPS as f64),
-                    back(lo + (hi - lo) * (k + 1) as f64 / BAR_STEPS as f64),
-                )
-            })
-            .collect();
+        let steps: Vec<(f64, f64)> =
+            (0..BAR_STEPS).map(|k| (back(lo + (hi - lo) * k as f64 / BAR_STEPS as f64), back(lo + (hi - lo) * (k + 1) as f64 / BAR_STEPS as f64))).collect();
         let coord: Coord = bar_axis.coord([back(lo), back(hi)].into_iter(), 0.0, 0.0);
         let span = back(hi) - back(lo);
         let bar_label = |v: &f64| tick_label(*v, span);
-        let mut bar = ChartBuilder::on(&right)
-            .margin_top(44)
-            .margin_bottom(52)
-            .margin_right(8)
-            .y_label_area_size(64)
-            .build_cartesian_2d(0.0..1.0, coord)?;
-        bar.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_desc(bar_axis.description())
-            .y_label_formatter(&bar_label)
-            .draw()?;
+        let mut bar = ChartBuilder::on(&right).margin_top(44).margin_bottom(52).margin_right(8).y_label_area_size(64).build_cartesian_2d(0.0..1.0, coord)?;
+        bar.configure_mesh().disable_mesh().disable_x_axis().y_desc(bar_axis.description()).y_label_formatter(&bar_label).draw()?;
         bar.draw_series(
-            steps
-                .iter()
-                .enumerate()
-                .map(|(k, &(a, b))| Rectangle::new([(0.0, a), (1.0, b)], viridis((k as f64 + 0.5) / BAR_STEPS as f64).filled())),
+            steps.iter().enumerate().map(|(k, &(a, b))| Rectangle::new([(0.0, a), (1.0, b)], viridis((k as f64 + 0.5) / BAR_STEPS as f64).filled())),
         )?;
         root.present()?;
         Ok(())
@@ -190,9 +154,7 @@ mod tests {
     use super::*;
 
     fn map() -> HeatMap {
-        let values = (0..4)
-            .map(|i| (0..3).map(|j| if (i, j) == (3, 2) { None } else { Some(1e-3 * 10f64.powi(i + j)) }).collect())
-            .collect();
+        let values = (0..4).map(|i| (0..3).map(|j| if (i, j) == (3, 2) { None } else { Some(1e-3 * 10f64.powi(i + j)) }).collect()).collect();
         HeatMap {
             title: "relative MSE over the sweep".into(),
             x: Axis::log("exponent", None),
@@ -237,10 +199,7 @@ mod tests {
 
     #[test]
     fn viridis_runs_from_purple_to_yellow_and_a_flat_map_draws() {
-        assert_eq!(
-            (viridis(0.0), viridis(1.0), viridis(0.5)),
-            (RGBColor(68, 1, 84), RGBColor(253, 231, 37), RGBColor(33, 145, 140))
-        );
+        assert_eq!((viridis(0.0), viridis(1.0), viridis(0.5)), (RGBColor(68, 1, 84), RGBColor(253, 231, 37), RGBColor(33, 145, 140)));
         let mut flat = map();
         flat.values = vec![vec![Some(2.0); 3]; 4];
         assert_eq!(flat.scale(), Scale::Linear);

@@ -5,8 +5,14 @@
 //! One parameter: a plot of the metric against it (log axis for a log sweep) marking the
 //! best grid point, the refined best with its 68 % interval and, when a `truth.json` knows
 //! it, the true value. Two: a heat map of the metric with the best cell marked and the
-//! cells within the noise of the best outlined. A metric that is better higher (SSIM) is
-//! fitted negated, and shown as it is.
+//! cells within the noise of the best outlined.
+//!
+//! What is fitted is each point's metric less its noise floor's mean, the value the
+//! render's Monte Carlo noise alone gives it (`crate::compare::noise`): for an error like
+//! the relative MSE, E[metric] ≈ model error + noise variance, and the noise varies along
+//! the sweep (a sharper highlight is noisier), so the raw metric's minimum is pulled toward
+//! the parameter values whose renders are least noisy; the excess over the floor is not. A
+//! metric that is better higher (SSIM) is fitted negated (floor − value).
 
 use serde::Serialize;
 
@@ -25,6 +31,15 @@ pub struct GridPoint {
     /// Its Monte Carlo noise (noise-floor standard deviation), when the render had a
     /// variance to draw it from.
     pub noise: Option<f64>,
+    /// Its noise floor's mean (what noise alone gives it), likewise.
+    pub floor: Option<f64>,
+}
+
+impl GridPoint {
+    /// The metric beyond its noise floor: value − floor mean (the value without a floor).
+    pub fn excess(&self) -> f64 {
+        self.value - self.floor.unwrap_or(0.0)
+    }
 }
 
 /// What was fitted.
@@ -69,11 +84,8 @@ pub struct FitReport {
 
 /// The method, in words, for one parameter.
 fn curve_method(c: &CurveFit, noisy: bool) -> String {
-    let scale = if c.spacing == Spacing::Log {
-        "in log₁₀ of the parameter (a log-spaced sweep)"
-    } else {
-        "in the parameter"
-    };
+    let scale = if c.spacing == Spacing::Log { "in log₁₀ of the parameter (a log-spaced sweep)" } else { "in the parameter" };
+    let floor = "fitted: each point's metric less its noise floor's mean, what the render's noise alone gives it";
     let noise = if noisy {
         format!(
             "68 % interval: the 15.9th to 84.1st percentile of the refined best over {TRIALS} refits, each point's metric moved by its Monte Carlo noise (noise-floor standard deviation) times a seeded normal draw"
@@ -81,10 +93,10 @@ fn curve_method(c: &CurveFit, noisy: bool) -> String {
     } else {
         "no interval: the renders have no variance to draw the metric's Monte Carlo noise from".to_string()
     };
-    format!("Best: {}, {scale}. {noise}.", c.refinement.describe())
+    format!("Best: {}, {scale}; {floor}. {noise}.", c.refinement.describe())
 }
 
-const MAP_METHOD: &str = "Best: the grid cell of lowest metric. Uncertainty: the range of each parameter over the cells whose metric is within one standard deviation of the difference from the best's (√(σ² + σ_best²), σ each cell's Monte Carlo noise).";
+const MAP_METHOD: &str = "Best: the grid cell of lowest metric less its noise floor's mean (what the render's noise alone gives it). Uncertainty: the range of each parameter over the cells whose metric is within one standard deviation of the difference from the best's (√(σ² + σ_best²), σ each cell's Monte Carlo noise).";
 
 impl FitReport {
     /// Fits `points` (the metric was better `better`, and `left_out` points lacked it) as
@@ -134,15 +146,7 @@ impl FitReport {
         match self.grid.first().map(|p| p.at.len()) {
             None => anyhow::bail!("no sweep point has {}", self.metric),
             Some(1) => {
-                let samples: Vec<Sample> = self
-                    .grid
-                    .iter()
-                    .map(|p| Sample {
-                        x: p.at[0],
-                        value: sign * p.value,
-                        noise: p.noise.unwrap_or(0.0),
-                    })
-                    .collect();
+                let samples: Vec<Sample> = self.grid.iter().map(|p| Sample { x: p.at[0], value: sign * p.excess(), noise: p.noise.unwrap_or(0.0) }).collect();
                 let mut c = fit::curve::fit(&samples)?;
                 c.grid_value *= sign;
                 self.best = c.best.into();
@@ -151,7 +155,7 @@ impl FitReport {
                 self.fitted = Some(Fitted::Curve(c));
             }
             Some(_) => {
-                let points: Vec<(f64, f64, f64, f64)> = self.grid.iter().map(|p| (p.at[0], p.at[1], sign * p.value, p.noise.unwrap_or(0.0))).collect();
+                let points: Vec<(f64, f64, f64, f64)> = self.grid.iter().map(|p| (p.at[0], p.at[1], sign * p.excess(), p.noise.unwrap_or(0.0))).collect();
                 let mut m = fit::map::fit(&MetricMap::from_points(&points)?)?;
                 m.value *= sign;
                 self.best = serde_json::to_value(m.best)?;
@@ -171,11 +175,7 @@ impl FitReport {
     fn statement(&self) -> String {
         let paths = self.paths();
         let truth = |k: usize| {
-            let t = if paths.len() == 1 {
-                self.truth.as_f64()
-            } else {
-                self.truth.get(k).and_then(serde_json::Value::as_f64)
-            };
+            let t = if paths.len() == 1 { self.truth.as_f64() } else { self.truth.get(k).and_then(serde_json::Value::as_f64) };
             t.map_or_else(String::new, |t| format!("; truth {}", number(t)))
         };
         match &self.fitted {
@@ -217,29 +217,27 @@ impl FitReport {
         }
     }
 
-    /// The figure (SVG markup): the metric against the parameter, or the heat map.
+    /// What is fitted and plotted: the metric beyond its noise floor, or the metric itself
+    /// when no point has a floor.
+    fn fitted_name(&self) -> String {
+        if self.grid.iter().any(|p| p.floor.is_some()) { format!("{} − its noise floor", self.metric) } else { self.metric.clone() }
+    }
+
+    /// The figure (SVG markup): the fitted metric against the parameter, or the heat map.
     pub fn figure(&self) -> anyhow::Result<Option<String>> {
         let paths = self.paths();
-        let title = format!("{} over the sweep", self.metric);
+        let name = self.fitted_name();
+        let title = format!("{name} over the sweep");
         match &self.fitted {
             None => Ok(None),
             Some(Fitted::Curve(c)) => {
-                let x = if c.spacing == Spacing::Log {
-                    Axis::log(&paths[0], None)
-                } else {
-                    Axis::linear(&paths[0], None)
-                };
-                let mut plot = Plot::new(&title, x, Axis::linear(&self.metric, None));
-                let mut grid: Vec<(f64, f64)> = self.grid.iter().map(|p| (p.at[0], p.value)).collect();
+                let x = if c.spacing == Spacing::Log { Axis::log(&paths[0], None) } else { Axis::linear(&paths[0], None) };
+                let mut plot = Plot::new(&title, x, Axis::linear(&name, None));
+                let mut grid: Vec<(f64, f64)> = self.grid.iter().map(|p| (p.at[0], p.excess())).collect();
                 grid.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let Interval { low, high } = c.uncertainty;
                 let y = c.grid_value;
-                plot.series.push(Series {
-                    name: self.metric.clone(),
-                    colour: Colour::nth(2),
-                    mark: Mark::Line,
-                    points: grid,
-                });
+                plot.series.push(Series { name: name.clone(), colour: Colour::nth(2), mark: Mark::Line, points: grid });
                 plot.series.push(Series {
                     name: format!("best grid point, {}", number(c.grid_best)),
                     colour: Colour::nth(3),
@@ -259,10 +257,7 @@ impl FitReport {
                     points: vec![(low, y), (high, y)],
                 });
                 if let Some(t) = self.truth.as_f64() {
-                    let (lo, hi) = self
-                        .grid
-                        .iter()
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.value), hi.max(p.value)));
+                    let (lo, hi) = self.grid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.excess()), hi.max(p.excess())));
                     plot.series.push(Series {
                         name: format!("truth {}", number(t)),
                         colour: Colour::nth(1),
@@ -273,13 +268,9 @@ impl FitReport {
                 Ok(Some(plot.to_svg()?))
             }
             Some(Fitted::Map(m)) => {
-                let map = MetricMap::from_points(&self.grid.iter().map(|p| (p.at[0], p.at[1], p.value, 0.0)).collect::<Vec<_>>())?;
+                let map = MetricMap::from_points(&self.grid.iter().map(|p| (p.at[0], p.at[1], p.excess(), 0.0)).collect::<Vec<_>>())?;
                 let axis = |k: usize| {
-                    if m.spacing[k] == Spacing::Log {
-                        Axis::log(&paths[k], None)
-                    } else {
-                        Axis::linear(&paths[k], None)
-                    }
+                    if m.spacing[k] == Spacing::Log { Axis::log(&paths[k], None) } else { Axis::linear(&paths[k], None) }
                 };
                 let heat = HeatMap {
                     title,
@@ -288,7 +279,7 @@ impl FitReport {
                     xs: map.xs,
                     ys: map.ys,
                     values: map.values,
-                    metric: self.metric.clone(),
+                    metric: name,
                     marked: Some((m.cell, format!("best ({}, {})", number(m.best[0]), number(m.best[1])))),
                     outlined: (m.region.clone(), "within Monte Carlo noise of the best".into()),
                 };
@@ -309,23 +300,14 @@ mod tests {
     use super::*;
 
     fn spec(parameters: &[&str]) -> FitSpec {
-        FitSpec {
-            parameters: parameters.iter().map(|p| p.to_string()).collect(),
-            region: "ball".into(),
-            metric: "relative_mse".into(),
-            asked: true,
-        }
+        FitSpec { parameters: parameters.iter().map(|p| p.to_string()).collect(), region: "ball".into(), metric: "relative_mse".into(), asked: true }
     }
 
     #[test]
     fn one_parameter_is_fitted_plotted_and_summarised() {
         let points: Vec<GridPoint> = [10.0, 30.0, 100.0, 300.0, 1000.0]
             .iter()
-            .map(|&x: &f64| GridPoint {
-                at: vec![x],
-                value: (x.log10() - 180f64.log10()).powi(2) + 0.01,
-                noise: Some(0.002),
-            })
+            .map(|&x: &f64| GridPoint { at: vec![x], value: (x.log10() - 180f64.log10()).powi(2) + 0.01, noise: Some(0.002), floor: Some(0.01) })
             .collect();
         let r = FitReport::build(&spec(&["exponent"]), Better::Lower, points, 1, vec![Some(180.0)]);
         assert_eq!(r.problem, None);
@@ -333,38 +315,19 @@ mod tests {
         assert!((best / 180.0 - 1.0).abs() < 1e-9, "{best}");
         let (low, high) = (r.uncertainty["low"].as_f64().unwrap(), r.uncertainty["high"].as_f64().unwrap());
         assert!(low < best && best < high && high / low < 1.5, "{low} … {high}");
-        assert_eq!(
-            (r.truth.as_f64(), r.left_out, r.chosen_by, r.metric.as_str()),
-            (Some(180.0), 1, "manifest", "compare.ball.relative_mse")
-        );
+        assert_eq!((r.truth.as_f64(), r.left_out, r.chosen_by, r.metric.as_str()), (Some(180.0), 1, "manifest", "compare.ball.relative_mse"));
         assert!(r.method.contains("log₁₀") && r.method.contains("parabola"), "{}", r.method);
         let svg = r.figure().unwrap().unwrap();
-        for text in [
-            "compare.ball.relative_mse over the sweep",
-            "best grid point, 300",
-            "refined best 180",
-            "68 % interval",
-            "truth 180",
-        ] {
+        for text in ["compare.ball.relative_mse − its noise floor over the sweep", "best grid point, 300", "refined best 180", "68 % interval", "truth 180"] {
             assert!(svg.contains(text), "{text} missing");
         }
         let json = serde_json::to_value(&r).unwrap();
-        assert_eq!(
-            (json["parameter"].as_str(), json["fitted"]["curve"]["refinement"].as_str()),
-            (Some("exponent"), Some("parabola"))
-        );
+        assert_eq!((json["parameter"].as_str(), json["fitted"]["curve"]["refinement"].as_str()), (Some("exponent"), Some("parabola")));
     }
 
     #[test]
     fn a_similarity_is_fitted_at_its_maximum_and_a_ratio_is_refused() {
-        let points: Vec<GridPoint> = [1.0, 2.0, 3.0]
-            .iter()
-            .map(|&x: &f64| GridPoint {
-                at: vec![x],
-                value: 1.0 - (x - 2.2).powi(2),
-                noise: None,
-            })
-            .collect();
+        let points: Vec<GridPoint> = [1.0, 2.0, 3.0].iter().map(|&x: &f64| GridPoint { at: vec![x], value: 1.0 - (x - 2.2).powi(2), noise: None, floor: None }).collect();
         let r = FitReport::build(&spec(&["a"]), Better::Higher, points.clone(), 0, vec![None]);
         assert!((r.best.as_f64().unwrap() - 2.2).abs() < 1e-12 && r.truth.is_null(), "{r:?}");
         assert_eq!(r.uncertainty, serde_json::json!({"low": r.best, "high": r.best}));
@@ -380,11 +343,7 @@ mod tests {
         let mut points = Vec::new();
         for a in [1.0, 2.0, 3.0] {
             for b in [0.1, 0.2, 0.3, 0.4] {
-                points.push(GridPoint {
-                    at: vec![a, b],
-                    value: (a - 2.0).powi(2) + 10.0 * (b - 0.3f64).powi(2),
-                    noise: Some(0.05),
-                });
+                points.push(GridPoint { at: vec![a, b], value: (a - 2.0).powi(2) + 10.0 * (b - 0.3f64).powi(2), noise: Some(0.05), floor: None });
             }
         }
         let r = FitReport::build(&spec(&["exponent", "albedo"]), Better::Lower, points, 0, vec![Some(2.0), None]);

@@ -30,8 +30,8 @@
 //!
 //! For a sweep with a fit (`crate::manifest::fit`), the report reads each point's
 //! `compare` stage's `comparison.json` for the metric's value, which way it is better and
-//! its noise floor's standard deviation (the Monte Carlo noise the fit's interval comes
-//! from), and any input's `truth.json` (`{"parameters": {PATH: VALUE, …}}`, what a
+//! its noise floor's mean (subtracted before the fit) and standard deviation (the Monte
+//! Carlo noise the fit's interval comes from), and any input's `truth.json` (`{"parameters": {PATH: VALUE, …}}`, what a
 //! `photograph` stage knows) for the true values; see [`crate::report::fit`].
 //!
 //! The report [tolerates failed inputs](Stage::tolerates_failed_inputs): when stages fail,
@@ -272,6 +272,7 @@ struct Metric {
 
 #[derive(Deserialize)]
 struct NoiseFloor {
+    mean: Option<f64>,
     std_dev: Option<f64>,
 }
 
@@ -292,7 +293,8 @@ fn fit(s: &SweepParams, spec: &FitSpec, inputs: &BTreeMap<String, Artifact>) -> 
         match (metric, at) {
             (Some(m @ Metric { value: Some(value), .. }), Some(at)) => {
                 better = m.better;
-                points.push(GridPoint { at, value: *value, noise: m.noise.as_ref().and_then(|n| n.std_dev).filter(|s| s.is_finite()) });
+                let floor = |f: fn(&NoiseFloor) -> Option<f64>| m.noise.as_ref().and_then(f).filter(|s| s.is_finite());
+                points.push(GridPoint { at, value: *value, noise: floor(|n| n.std_dev), floor: floor(|n| n.mean) });
             }
             _ => left_out += 1,
         }
