@@ -95,3 +95,4 @@ compare:
   lamp: A                 # the camera-to-XYZ matrix of ΔE00 under CIE A (the lamp is 2856 K)
 sweep:
   scene.materials.ball.phong.exponent: {from: 30, to: 1000, steps: 9, scale: log}
+fit: {parameter: scene.materials.ball.phong.exponent, metric: compare.ball.relative_mse}
