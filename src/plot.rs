@@ -67,6 +67,16 @@ pub enum Mark {
     Dashed,
     /// A dot at each point.
     Dots,
+    /// A cross (×) at each point: a second set of points, told from dots without colour.
+    Crosses,
+    /// A filled triangle at each point: a third set of points.
+    Triangles,
+}
+
+impl Mark {
+    /// The point marks, in the order sets of points take them (photo 1, 2, 3, …), so that
+    /// sets of points that share a colour still differ in shape.
+    pub const POINTS: [Mark; 3] = [Mark::Dots, Mark::Crosses, Mark::Triangles];
 }
 
 /// An sRGB colour.
@@ -297,6 +307,8 @@ impl Plot {
                 Mark::Line => chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?,
                 Mark::Dashed => chart.draw_series(DashedLineSeries::new(points, 6, 4, colour.stroke_width(1)))?,
                 Mark::Dots => chart.draw_series(points.map(|p| Circle::new(p, 3, colour.filled())))?,
+                Mark::Crosses => chart.draw_series(points.map(|p| Cross::new(p, 4, colour.stroke_width(2))))?,
+                Mark::Triangles => chart.draw_series(points.map(|p| TriangleMarker::new(p, 4, colour.filled())))?,
             };
             if !s.name.is_empty() {
                 drawn.label(self.legend_text(s));
@@ -309,6 +321,12 @@ impl Plot {
                     }
                     Mark::Dots => {
                         drawn.legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.filled()));
+                    }
+                    Mark::Crosses => {
+                        drawn.legend(move |(x, y)| Cross::new((x + 9, y), 4, colour.stroke_width(2)));
+                    }
+                    Mark::Triangles => {
+                        drawn.legend(move |(x, y)| TriangleMarker::new((x + 9, y), 4, colour.filled()));
                     }
                 }
             }

@@ -4,7 +4,7 @@
 //! files' BLAKE3 hashes) and report material under `report/`.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
@@ -86,7 +86,9 @@ impl Stage for Calibrate {
     fn version(&self) -> u32 {
         // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
         // 3: `fit.json` names photographs as given, not by where they were read.
-        3
+        // 4: the patch plot names its points by lamp and marks each photo by its own shape;
+        // no table of headers only when no patch value was left out.
+        4
     }
 
     fn params(&self) -> serde_json::Value {
@@ -159,11 +161,15 @@ impl Calibrate {
             let predicted = predict(grid, &std::array::from_fn(|c| cal.fit.channels[c].curve.clone()), &grid.sample(&p.lamp), &refl);
             for c in 0..3 {
                 let points = (0..photo.linear.len()).filter(|&k| photo.flags[k][c] == Flag::Ok).map(|k| (photo.linear[k].mean[c], p.exposure * predicted[k][c])).collect();
-                scatter.push(Series { name: format!("photo {} {}", o + 1, CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dots, points });
+                // Colour by channel, shape by photograph, named by lamp: two photos' points
+                // of one channel differ without colour.
+                let name = format!("{} {}", lamp_label(&photo.file, &self.params.lamps), CHANNELS[c]);
+                scatter.push(Series { name, colour: Colour::nth(c), mark: Mark::POINTS[o % Mark::POINTS.len()], points });
             }
         }
         let (measured, predicted) = (Axis::linear("measured linear signal", Some("1 = clipping")), Axis::linear("predicted linear signal", Some("1 = clipping")));
         Plot { title: "Measured vs predicted patch values (used patches)".into(), x: measured, y: predicted, series: scatter }.write_svg(&report.join("patches.svg"))?;
+        caption(report, "patches", "Each chart patch's measured linear signal against the fitted camera's prediction, per channel (colour) and photograph (shape); on the diagonal when the fit is exact")?;
 
         let residuals: Vec<Series> = (0..3)
             .map(|c| {
@@ -173,7 +179,10 @@ impl Calibrate {
             })
             .collect();
         let (patch, residual) = (Axis::linear("patch (1 = dark skin … 24 = black)", None), Axis::linear("residual", Some("% of the largest value")));
+        let reference = if self.params.reference.is_some() { ", dashed: the reference camera's, scaled per channel onto the fit" } else { "" };
+        caption(report, "curves", &format!("The fitted camera sensitivities per channel, normalised to the largest{reference}"))?;
         Plot { title: "Residual per patch (measured − predicted)".into(), x: patch, y: residual, series: residuals }.write_svg(&report.join("residuals.svg"))?;
+        caption(report, "residuals", "Each patch's residual of the sensitivity fit (measured − predicted, all photographs), per channel, in % of the largest value")?;
 
         let first = &cal.photos[0];
         let mut response: Vec<Series> = (0..3)
@@ -185,8 +194,14 @@ impl Calibrate {
         }
         let (code, linear) = (Axis::linear("code value", None), Axis::linear("linear signal", Some("1 = clipping")));
         Plot { title: "Response curve (code → linear) with the grey patches".into(), x: code, y: linear, series: response }.write_svg(&report.join("response.svg"))?;
-        Ok(())
+        let first_lamp = lamp_label(&first.file, &self.params.lamps);
+        caption(report, "response", &format!("The fitted inverse response per channel (code value → linear signal), and the grey patches of the first photograph ({first_lamp})"))
     }
+}
+
+/// Writes `report/NAME.caption`: what figure `NAME` shows, for the report.
+fn caption(report: &Path, name: &str, text: &str) -> anyhow::Result<()> {
+    std::fs::write(report.join(format!("{name}.caption")), text).with_context(|| format!("writing report/{name}.caption"))
 }
 
 /// The HTML tables: fit statistics per channel, and the flagged patches.
@@ -206,16 +221,37 @@ fn html(cal: &Calibration, reference: Option<[f64; 3]>) -> String {
             reference.map_or("–".into(), |e| format!("{:.1}", 100.0 * e[c]))
         );
     }
-    h.push_str("</table>\n<table class=\"calibration-flags\">\n<caption>Patch values left out of the fit</caption>\n<tr><th>photo</th><th>patch</th><th>channel</th><th>why</th></tr>\n");
-    for (o, photo) in cal.photos.iter().enumerate() {
-        for (p, flags) in photo.flags.iter().enumerate() {
-            for (c, f) in flags.iter().enumerate().filter(|(_, f)| **f != Flag::Ok) {
-                let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:?}</td></tr>", o + 1, p + 1, CHANNELS[c], f);
-            }
-        }
-    }
     h.push_str("</table>\n");
+    let left_out: Vec<String> = cal
+        .photos
+        .iter()
+        .flat_map(|photo| {
+            photo
+                .flags
+                .iter()
+                .enumerate()
+                .flat_map(move |(p, flags)| flags.iter().enumerate().filter(|(_, f)| **f != Flag::Ok).map(move |(c, f)| (photo, p, c, *f)))
+        })
+        .map(|(photo, p, c, f)| format!("<tr><td>{}</td><td>{}</td><td>{}</td><td>{f:?}</td></tr>\n", photo.file, p + 1, CHANNELS[c]))
+        .collect();
+    // A table of headers only says nothing; a sentence says every patch value was used.
+    if left_out.is_empty() {
+        h.push_str("<p>Every patch value of every photograph was used in the fit (none clipped or near black).</p>\n");
+    } else {
+        h.push_str("<table class=\"calibration-flags\">\n<caption>Patch values left out of the fit</caption>\n<tr><th>photo</th><th>patch</th><th>channel</th><th>why</th></tr>\n");
+        h.extend(left_out);
+        h.push_str("</table>\n");
+    }
     h
+}
+
+/// How the patch plot names photograph `file`: by its lamp when the `photograph` stage took
+/// it (its files are `photo_LAMP_±Nev.EXT`, `lamps` the lamps it was given), else by its
+/// file name.
+fn lamp_label(file: &str, lamps: &[(String, Spectrum)]) -> String {
+    let stem = Path::new(file).file_stem().map_or_else(|| file.into(), |s| s.to_string_lossy());
+    let lamp = lamps.iter().map(|(n, _)| n.as_str()).filter_map(|n| Some((n, stem.strip_prefix(&format!("photo_{n}_"))?))).max_by_key(|(n, _)| n.len());
+    lamp.map_or_else(|| file.to_string(), |(n, ev)| format!("lamp {n}, {}", ev.replace("ev", " EV")))
 }
 
 /// Plans the stage if the manifest has a `calibrate:` section; with `photos: photograph` it
