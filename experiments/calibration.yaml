@@ -1,4 +1,6 @@
 version: 1
+report:
+  title: "Camera calibration from two synthetic ColorChecker photographs (Nikon D5100, lamps A and D65)"
 description: >
   Calibrate a camera from synthetic ColorChecker photographs: the Nikon D5100 (NPL data)
   photographed under CIE A and D65 as 16-bit sRGB PNGs with 0.5% shot and 0.1% read noise;

@@ -1,4 +1,6 @@
 version: 1
+report:
+  title: "Calibration accuracy: every camera left out in turn, by noise, basis and lamps"
 description: >
   How well does one ColorChecker photograph recover a camera? Every camera in data/cameras is
   recovered in turn from simulated chart values (exact spectral integration, Gaussian noise

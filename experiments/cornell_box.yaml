@@ -1,4 +1,6 @@
 version: 1
+report:
+  title: "The Cornell box, rendered spectrally from its measured data"
 description: >
   The Cornell box from its measured data (Cornell Program of Computer Graphics): geometry,
   the white, red and green Lambertian reflectances and the lamp's emission spectrum, seen by

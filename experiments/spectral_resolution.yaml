@@ -1,4 +1,6 @@
 version: 1
+report:
+  title: "Spectral resolution: colour error and cost of box bins and hero wavelengths"
 description: >
   How many box bins does spectral transport need? Mean and max CIEDE2000 of the 24
   ColorChecker Classic patches (N. Ohta) rendered with N box bins against exact integration,

@@ -10,8 +10,14 @@ use serde::Serialize;
 /// One embedded file, ready for the template.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Figure {
-    /// Its caption: the file's name (`render/report/spectrum.svg`).
+    /// Its caption: what it shows (see [`caption`]).
     pub name: String,
+    /// The file's name among its stage's outputs (`report/luminance.svg`), or as the
+    /// manifest's `report.include` gives it.
+    pub file: String,
+    /// The label of the stage that contributed it; `None` for a `report.include` file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stage: Option<String>,
     /// What the template shows.
     pub body: Body,
 }
@@ -84,8 +90,31 @@ impl Figure {
             }
             _ => return Ok(None),
         };
-        Ok(Some(Figure { name: name.to_string(), body }))
+        Ok(Some(Figure {
+            name: name.to_string(),
+            file: file_name.to_string(),
+            stage: None,
+            body,
+        }))
     }
+}
+
+/// The caption of a stage's figure `report/NAME.EXT`: the text of its `report/NAME.caption`
+/// among `files` (the stage's outputs) when the stage wrote one; else none for an HTML
+/// fragment (its tables carry their own captions), and `NAME` made readable
+/// (`crop_left_wall` → `Crop left wall`) for the rest.
+pub fn caption(file_name: &str, files: &std::collections::BTreeMap<String, std::path::PathBuf>) -> anyhow::Result<String> {
+    let stem = Path::new(file_name).with_extension("");
+    if let Some(path) = files.get(&format!("{}.caption", stem.display())) {
+        return Ok(crate::userfile::read_to_string(path, 1 << 16)
+            .with_context(|| format!("reading {} for the report", path.display()))?
+            .trim()
+            .to_string());
+    }
+    if file_name.ends_with(".html") {
+        return Ok(String::new());
+    }
+    Ok(stem.file_name().map_or_else(String::new, |n| super::format::readable(&n.to_string_lossy())))
 }
 
 /// A JSON value as a table, when it has a table's shape.
@@ -105,7 +134,8 @@ fn table(value: &serde_json::Value) -> Option<Body> {
             let rows = rows.iter().map(|r| columns.iter().map(|c| r.get(c).map(cell).unwrap_or_default()).collect()).collect();
             Some(Body::Table { columns, rows })
         }
-        Value::Object(map) if map.values().all(|v| !v.is_object() && !v.is_array()) => {
+        // An empty object would be a table of headers only; it shows as `{}`.
+        Value::Object(map) if !map.is_empty() && map.values().all(|v| !v.is_object() && !v.is_array()) => {
             Some(Body::Table { columns: vec!["name".into(), "value".into()], rows: map.iter().map(|(k, v)| vec![k.clone(), cell(v)]).collect() })
         }
         _ => None,
@@ -139,6 +169,15 @@ mod tests {
         assert!(uri.starts_with("data:image/png;base64,iVBORw0KGgo"));
         let (_d, fake) = write("b.png", b"GIF89a");
         assert!(Figure::load("b", "b.png", &fake).is_err());
+    }
+
+    #[test]
+    fn a_caption_file_names_what_a_figure_shows_and_a_readable_name_stands_in() {
+        let (_d, p) = write("render.caption", b"The render in sRGB\n");
+        let files = [("report/render.caption".to_string(), p)].into();
+        assert_eq!(caption("report/render.png", &files).unwrap(), "The render in sRGB");
+        assert_eq!(caption("report/crop_left_wall.png", &files).unwrap(), "Crop left wall");
+        assert_eq!(caption("report/comparison.html", &files).unwrap(), "", "a fragment captions its own tables");
     }
 
     #[test]

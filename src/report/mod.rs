@@ -2,12 +2,24 @@
 //! inlined; it opens from disk in a browser with no server) and `summary.json` (the same
 //! content for machines).
 //!
-//! Sections: the stage table (label, kind, key prefix, seconds of the run that made the
-//! result), the sweep table (one row per sweep point with the swept values and every
-//! scalar metric the variant's stages recorded; see [`sweep`]), metrics (each other stage's
-//! scalar metadata) and figures (files the stages contributed; see
-//! [`crate::stages::report`] for the convention). A sweep's table is also written whole to
-//! [`SWEEP_CSV`] beside the page.
+//! Sections, in order: the **verdict** (how well the render matches the photograph, from
+//! the compare stage: mean and largest CIEDE2000 over the chart, relative MSE over the
+//! image, how much is beyond Monte Carlo noise; see [`verdict`]), then one section per
+//! kind of stage: **calibration** (`photograph`, `calibrate`, `calibration_accuracy`),
+//! **render** (`render`, `spectral_resolution`), **comparison** (`compare`), other
+//! results, then the **sweep** (one row per sweep point with the swept values and every
+//! scalar metric the variant's stages recorded; see [`sweep`]) and **provenance** (the
+//! manifest's hash, the tool's version and commit, the machine, and every stage's key and
+//! wall time; see [`provenance`]). In its section each stage shows its metrics (formatted by
+//! [`format::metric`]: units and three significant digits; `summary.json` keeps the full
+//! values) and its figures, captioned by the stage (see [`crate::stages::report`] for the
+//! convention). Tables scroll inside their own box, so the page fits 1280 px. A sweep's
+//! table is also written whole to [`SWEEP_CSV`] beside the page.
+//!
+//! `summary.json` holds [`ReportData`]: `metrics` (the verdict's numbers), `provenance`,
+//! and `stages`, each with its full key, seconds, metrics (`[name, value]`, full precision)
+//! and `outputs`: each output file by name and its absolute path in the cache, so a script
+//! finds a render's EXR without reading the cache's internals.
 //!
 //! Both stay proportionate to what they show at any sweep size: `summary.json` holds each
 //! stage once and the sweep table once (a variant's metrics only there); past
@@ -20,12 +32,20 @@
 //! the stages that finished, as usual.
 
 pub mod figure;
+pub mod format;
+pub mod provenance;
 pub mod sweep;
+pub mod verdict;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 use serde::Serialize;
 
 pub use figure::{Body, Figure};
+pub use provenance::Provenance;
 pub use sweep::{FULL_ROWS, SweepTable};
+pub use verdict::Match;
 
 use crate::stage::InputFailure;
 
@@ -44,9 +64,16 @@ pub struct ReportData {
     pub incomplete: Option<String>,
     /// One row per stage, in plan order.
     pub stages: Vec<StageRow>,
+    /// The verdict's match quality (of the best sweep point's comparison in a sweep), when
+    /// the experiment compares with a photograph.
+    pub metrics: Option<Match>,
+    /// How many comparisons the verdict chose `metrics` from (one per sweep point).
+    pub comparisons: usize,
     /// The sweep, if any.
     pub sweep: Option<SweepTable>,
-    /// Embedded files.
+    /// Manifest, tool, commit and machine.
+    pub provenance: Provenance,
+    /// Embedded files, each with the stage that contributed it.
     pub figures: Vec<Figure>,
     /// Figure files of sweep points a summarised sweep table does not show, left out.
     #[serde(skip_serializing_if = "is_zero")]
@@ -67,14 +94,19 @@ pub struct StageRow {
     pub label: String,
     /// The stage kind.
     pub kind: String,
-    /// The first 12 hex digits of its key.
+    /// Its key (hex; empty when it did not finish). The page shows the first 12 digits.
     pub key: String,
+    /// The report section it is shown in: see [`section`].
+    pub section: &'static str,
     /// Wall time of the run that made the result, seconds.
     pub seconds: f64,
     /// Scalar metadata the stage recorded (`name`, value as text); empty for a stage of a
     /// sweep point, whose metrics are in the sweep table.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub metrics: Vec<(String, String)>,
+    /// Its output files by name, at their absolute paths in the cache.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub outputs: BTreeMap<String, PathBuf>,
     /// Why the stage has no result (it failed, or was skipped); absent when it finished.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failure: Option<InputFailure>,
@@ -93,12 +125,32 @@ pub fn incomplete(stages: &[StageRow]) -> Option<String> {
     }
 }
 
+/// The sections stages are shown in, in page order, with their headings.
+const SECTIONS: &[(&str, &str)] = &[
+    ("calibration", "Calibration"),
+    ("render", "Render"),
+    ("comparison", "Comparison with the photograph"),
+    ("other", "Other results"),
+];
+
+/// The section (of [`SECTIONS`]) a stage of `kind` is shown in.
+pub fn section(kind: &str) -> &'static str {
+    match kind {
+        "photograph" | "calibrate" | "calibration_accuracy" => "calibration",
+        "render" | "spectral_resolution" => "render",
+        "compare" => "comparison",
+        _ => "other",
+    }
+}
+
 /// A JSON value as a table cell: strings as they are, anything else as JSON.
 pub fn cell_text(v: &serde_json::Value) -> String {
     v.as_str().map_or_else(|| v.to_string(), str::to_string)
 }
 
 const TEMPLATE: &str = include_str!("report.html.j2");
+/// One embedded figure with its caption, included by [`TEMPLATE`] for each.
+const FIGURE_TEMPLATE: &str = include_str!("figure.html.j2");
 
 /// One row of the stage table of a report with more than [`FULL_ROWS`] stages.
 #[derive(Debug, Serialize)]
@@ -124,13 +176,65 @@ fn kinds(stages: &[StageRow]) -> Vec<KindRow> {
     rows
 }
 
+/// A section of the page: its heading and the stages shown in it.
+#[derive(Debug, Serialize)]
+struct Section<'a> {
+    id: &'static str,
+    title: &'static str,
+    stages: Vec<StageBlock<'a>>,
+}
+
+/// A stage as its section shows it: its metrics, then its figures.
+#[derive(Debug, Serialize)]
+struct StageBlock<'a> {
+    row: &'a StageRow,
+    figures: Vec<&'a Figure>,
+}
+
+/// The stages of each of [`SECTIONS`] that have something to show (metrics or figures), in
+/// plan order; sections with none are left out.
+fn sections(data: &ReportData) -> Vec<Section<'_>> {
+    let mut by_stage: BTreeMap<&str, Vec<&Figure>> = BTreeMap::new();
+    for f in &data.figures {
+        if let Some(stage) = &f.stage {
+            by_stage.entry(stage).or_default().push(f);
+        }
+    }
+    SECTIONS
+        .iter()
+        .map(|&(id, title)| Section {
+            id,
+            title,
+            stages: data
+                .stages
+                .iter()
+                .filter(|s| s.section == id)
+                .map(|row| StageBlock {
+                    row,
+                    figures: by_stage.remove(row.label.as_str()).unwrap_or_default(),
+                })
+                .filter(|b| !b.row.metrics.is_empty() || !b.figures.is_empty())
+                .collect(),
+        })
+        .filter(|s| !s.stages.is_empty())
+        .collect()
+}
+
 /// Renders the standalone HTML report.
 pub fn render_html(data: &ReportData) -> anyhow::Result<String> {
     let mut env = minijinja::Environment::new();
     env.add_template("report.html", TEMPLATE)?;
+    env.add_template("figure", FIGURE_TEMPLATE)?;
+    // `{{ text | metric(name) }}`: a metric's text (a JSON value) as the page shows it.
+    env.add_filter("metric", |text: String, name: String| {
+        serde_json::from_str(&text).map_or(text, |v| format::metric(&name, &v))
+    });
+    env.add_filter("seconds", format::seconds);
+    env.add_filter("number", format::number);
+    env.add_filter("percent", format::percent);
     let summary = data.sweep.as_ref().map(SweepTable::summary).transpose()?.flatten();
     let kinds = (data.stages.len() > FULL_ROWS).then(|| kinds(&data.stages));
-    let html = env.get_template("report.html")?.render(minijinja::context! { r => data, summary => summary, kinds => kinds, csv => SWEEP_CSV })?;
+    let html = env.get_template("report.html")?.render(minijinja::context! { r => data, summary => summary, kinds => kinds, csv => SWEEP_CSV, sections => sections(data), included => data.figures.iter().filter(|f| f.stage.is_none()).collect::<Vec<_>>(), wall => data.stages.iter().map(|s| s.seconds).sum::<f64>() })?;
     Ok(html)
 }
 
@@ -144,9 +248,50 @@ mod tests {
             title: "Demo <&>".into(),
             description: Some("what it is for".into()),
             incomplete: None,
-            stages: vec![StageRow { label: "demo/load".into(), kind: "load".into(), key: "0123456789ab".into(), seconds: 0.25, metrics: vec![("rows".into(), "24".into())], failure: None }],
-            sweep: Some(SweepTable { columns: vec!["spp".into(), "render.error".into()], swept: 1, rows: vec![vec!["4".into(), "0.5".into()]] }),
-            figures: vec![Figure { name: "plot".into(), body: Body::Svg { markup: "<svg></svg>".into() } }],
+            stages: vec![StageRow {
+                label: "demo/render".into(),
+                kind: "render".into(),
+                key: "0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef".into(),
+                section: section("render"),
+                seconds: 12.34,
+                metrics: vec![("paths".into(), "1310720".into()), ("preview_exposure".into(), "0.0000186234".into())],
+                outputs: [("render.exr".to_string(), PathBuf::from("/cache/objects/ab/cd"))].into(),
+                failure: None,
+            }],
+            metrics: Some(Match {
+                stage: "demo/compare".into(),
+                patches: 24,
+                mean_delta_e2000: Some(1.234),
+                max_delta_e2000: Some(4.5678),
+                relative_mse: Some(0.0123),
+                beyond_noise: Some(true),
+                z_beyond_fraction: Some(0.0412),
+                z_expected_fraction: 0.0027,
+                z_p_value: Some(1e-12),
+            }),
+            comparisons: 1,
+            sweep: Some(SweepTable {
+                columns: vec!["spp".into(), "render.error".into()],
+                swept: 1,
+                rows: vec![vec!["4".into(), "0.5".into()]],
+            }),
+            provenance: Provenance {
+                manifest: "experiments/demo.yaml".into(),
+                manifest_hash: "fedcba9876543210".repeat(4),
+                tool: "photomatch 0.1.0".into(),
+                commit: Some("0123456789abcdef0123456789abcdef01234567-dirty".into()),
+                machine: provenance::Machine {
+                    cores: 2,
+                    cpu: Some("Test CPU @ 2.0GHz".into()),
+                    os: "linux x86_64".into(),
+                },
+            },
+            figures: vec![Figure {
+                name: "The luminance".into(),
+                file: "report/luminance.svg".into(),
+                stage: Some("demo/render".into()),
+                body: Body::Svg { markup: "<svg></svg>".into() },
+            }],
             figures_left_out: 0,
         }
     }
@@ -157,13 +302,38 @@ mod tests {
         assert!(html.contains("Demo &lt;&amp;&gt;"));
         assert!(html.contains("<svg></svg>"), "figures are inlined");
         assert!(!html.contains("src=\"http") && !html.contains("href=\"http"), "nothing is fetched");
+        let order = [
+            "<h1>Demo &lt;&amp;&gt;</h1>",
+            "<h2>Verdict</h2>",
+            "<h2>Render</h2>",
+            "<h2>Sweep</h2>",
+            "<h2>Provenance</h2>",
+        ]
+        .map(|h| html.find(h).unwrap_or_else(|| panic!("{h} missing")));
+        assert!(order.is_sorted(), "the title, then verdict, render, sweep and provenance: {order:?}");
+        for shown in [
+            "1.23 over 24 patches",
+            "4.57",
+            "4.12%",
+            "0.27%",
+            "1e-12",
+            "<dd>1,310,720</dd>",
+            "<dd>1.86e-5</dd>",
+            "12.3 s",
+            "title=\"0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef\">0123456789ab</code>",
+            "with uncommitted changes",
+            "2 cores, Test CPU @ 2.0GHz",
+            "<figcaption>The luminance</figcaption>",
+        ] {
+            assert!(html.contains(shown), "{shown} missing");
+        }
         insta::assert_snapshot!(html);
     }
 
     #[test]
     fn a_partial_report_heads_with_what_failed_and_why_and_keeps_the_rest() {
         let mut d = data();
-        let row = |label: &str, failure| StageRow { label: label.into(), kind: "render".into(), key: String::new(), seconds: 0.0, metrics: vec![], failure: Some(failure) };
+        let row = |label: &str, failure| StageRow { label: label.into(), kind: "render".into(), key: String::new(), section: "render", seconds: 0.0, metrics: vec![], outputs: BTreeMap::new(), failure: Some(failure) };
         d.stages.push(row("demo/render", InputFailure::Failed { error: "reading scene.obj: <no such file>".into(), log: Some("logs/ab/cd.log".into()) }));
         d.stages.push(row("demo/compare", InputFailure::Skipped { because: "demo/render".into() }));
         assert_eq!(incomplete(&d.stages).as_deref(), Some("1 of 3 stages failed, 1 skipped"));
@@ -172,7 +342,7 @@ mod tests {
         d.incomplete = incomplete(&d.stages);
         let html = render_html(&d).unwrap();
         let top = html.find("1 of 3 stages failed, 1 skipped").expect("the headline");
-        assert!(top < html.find("<h2>Stages</h2>").unwrap(), "the failures come first");
+        assert!(top < html.find("<h2>Verdict</h2>").unwrap(), "the failures come first");
         assert!(html.contains("reading scene.obj: &lt;no such file&gt;"), "the error, escaped");
         assert!(html.contains("<svg></svg>"), "what finished is still shown");
         insta::assert_snapshot!(html);

@@ -603,6 +603,23 @@ impl Stage for RenderStage {
         let svg_path = report.join("luminance.svg");
         std::fs::write(&svg_path, svg).with_context(|| format!("writing {}", svg_path.display()))?;
         let mean_luminance = luminance.iter().sum::<f64>() / luminance.len() as f64;
+        // What each figure shows, for the report's captions (see `crate::stages::report`).
+        let number = crate::report::format::number;
+        for (name, caption) in [
+            (
+                "render",
+                format!(
+                    "The render, {w}×{h} px at {spp} samples per pixel: its XYZ as sRGB at exposure {} (the mean luminance to mid-grey)",
+                    number(preview_exposure)
+                ),
+            ),
+            (
+                "luminance",
+                format!("Luminance in cd/m², colour on a log scale from 1e{} to 1e{}", scale.lo, scale.hi),
+            ),
+        ] {
+            std::fs::write(report.join(format!("{name}.caption")), caption).with_context(|| format!("writing report/{name}.caption"))?;
+        }
         ctx.write_json("objects.json", &ObjectTable::of(&scene))?;
         let dropped: usize = degenerate_triangles.values().sum();
         ctx.write_json("render.json", &RenderRecord { counters, exposure, preview_exposure, mean_luminance, degenerate_triangles })?;

@@ -13,18 +13,33 @@
 //! - `report/NAME.json`: an array of objects (a table, one row each), an object of scalars
 //!   (a two-column table) or other JSON (shown pretty-printed).
 //!
-//! They appear under "Figures" in stage order, captioned `LABEL: report/NAME.EXT`. Every
-//! scalar the stage records with `StageContext::set_meta` appears under "Metrics", or, for a
-//! stage a sweep point has of its own (one not shared by every point), as a column
-//! `role.name` of the sweep table instead. Name metrics with fixed strings, never with a
-//! value that may be swept, or every point adds a column. Files listed in the manifest's
-//! `report.include` come first. When the sweep table is summarised (past
-//! [`crate::report::FULL_ROWS`] points), only the stages of the points the summary shows
-//! contribute figures.
+//! - `report/NAME.caption`: one line of text, the caption of `report/NAME.*`: say what the
+//!   figure shows (`The render at 16 spp, sRGB at exposure 1.86e-5`); without one the
+//!   caption is `NAME` made readable (`crop_left_wall` → "Crop left wall"), never a path.
+//!
+//! A `report/NAME.json` beside a `report/NAME.html` is that table for machines: the page
+//! shows the fragment only, and `summary.json` names the JSON among the stage's outputs.
+//!
+//! They appear in the section of the stage's kind ([`crate::report::section`]:
+//! calibration, render, comparison, other results), under the stage's label, after its
+//! metrics. Every scalar the stage records with `StageContext::set_meta` appears there as a
+//! metric, formatted by its name ([`crate::report::format::metric`]: `*seconds` as a
+//! duration, `*fraction` as a percentage, `*_cd_m2`, `*_px`, `*_nm` and `*_per_second` with
+//! their unit, other numbers to three significant digits), or, for a stage a sweep point has
+//! of its own (one not shared by every point), as a column `role.name` of the sweep table
+//! instead. Name metrics with fixed strings, never with a value that may be swept, or every
+//! point adds a column. Files listed in the manifest's `report.include` come first. When the
+//! sweep table is summarised (past [`crate::report::FULL_ROWS`] points), only the stages of
+//! the points the summary shows contribute figures.
+//!
+//! A `compare` stage's metrics make the verdict at the top ([`crate::report::verdict`]):
+//! `chart.patch_NN.delta_e2000`, `image.relative_mse`, `beyond_noise` and the whole image's
+//! z summary in its `comparison.json`.
 //!
 //! The executor adds `photomatch.key` and `photomatch.seconds` to every input artifact's
 //! metadata (the input's stage key and the wall time of the run that made it); the report's
-//! stage table shows them, so the report is not [reproducible](Stage::reproducible).
+//! provenance shows them, with the machine and the binary's commit, so the report is not
+//! [reproducible](Stage::reproducible).
 //!
 //! The report [tolerates failed inputs](Stage::tolerates_failed_inputs): when stages fail,
 //! it is still written, headed by what failed and why (see [`crate::report`]), with the
@@ -39,8 +54,8 @@ use serde::{Deserialize, Serialize};
 use super::PlannedVariant;
 use crate::dag::{META_KEY, META_SECONDS, NodeId, PlanBuilder};
 use crate::manifest::{Experiment, Reads};
-use crate::report::figure::EXTENSIONS;
-use crate::report::{Figure, ReportData, SWEEP_CSV, StageRow, SweepTable, cell_text, incomplete};
+use crate::report::figure::{EXTENSIONS, caption};
+use crate::report::{Figure, Match, Provenance, ReportData, SWEEP_CSV, StageRow, SweepTable, cell_text, incomplete, section};
 use crate::stage::{Artifact, Stage, StageContext};
 
 /// The report stage's parameters.
@@ -58,6 +73,10 @@ pub struct ReportParams {
     pub sweep: Option<SweepParams>,
     /// Captions of the manifest's `report.include` files (the files are `Stage::files`).
     pub includes: Vec<String>,
+    /// The manifest file.
+    pub manifest: String,
+    /// BLAKE3 of the manifest as parsed, hex: see [`crate::report::Provenance`].
+    pub manifest_hash: String,
 }
 
 /// The sweep as the report needs it.
@@ -114,11 +133,14 @@ pub fn plan(exp: &Experiment, variants: &[PlannedVariant], reads: &mut Reads, bu
     let report = exp.manifest.report.clone().unwrap_or_default();
     let params = ReportParams {
         experiment: exp.name.clone(),
-        title: report.title.clone().unwrap_or_else(|| exp.name.clone()),
+        // Without a `report.title`, the name made readable ("Cornell box"), not the slug.
+        title: report.title.clone().unwrap_or_else(|| crate::report::format::readable(&exp.name)),
         description: exp.manifest.description.clone(),
         stages,
         sweep,
         includes: report.include.iter().map(|p| p.value.display().to_string()).collect(),
+        manifest: exp.source.file.display().to_string(),
+        manifest_hash: blake3::hash(&serde_json::to_vec(&exp.manifest)?).to_hex().to_string(),
     };
     let includes = report.include.iter().map(|p| reads.resolve(&p.value)).collect();
     let deps: Vec<(String, NodeId)> = ids.iter().map(|&id| (label(id), id)).collect();
@@ -135,7 +157,9 @@ impl Stage for ReportStage {
         // 2: failed and skipped stages are shown (and the page's styles changed).
         // 3: sweep.csv; a sweep point's metrics only in the sweep table, summarised when
         // long; failure logs named relative to the cache.
-        3
+        // 4: the verdict, sections by stage kind, provenance, formatted metrics, captions,
+        // each stage's outputs in summary.json.
+        4
     }
 
     fn params(&self) -> serde_json::Value {
@@ -171,29 +195,36 @@ impl Stage for ReportStage {
         }
         let mut figures_left_out = 0;
         let mut stages = Vec::with_capacity(p.stages.len());
+        let mut matches = Vec::new();
         for (role, kind) in &p.stages {
+            let row = |key: String, seconds: f64, metrics, outputs, failure| StageRow { label: role.clone(), kind: kind.clone(), key, section: section(kind), seconds, metrics, outputs, failure };
             if let Some(failure) = ctx.failed_inputs().get(role) {
-                stages.push(StageRow { label: role.clone(), kind: kind.clone(), key: String::new(), seconds: 0.0, metrics: Vec::new(), failure: Some(failure.clone()) });
+                stages.push(row(String::new(), 0.0, Vec::new(), BTreeMap::new(), Some(failure.clone())));
                 continue;
             }
             let input = ctx.input(role)?;
             let is_own = own.contains(role.as_str());
-            let contributed = input.files.iter().filter(|(n, _)| n.starts_with("report/"));
+            // A stage's JSON beside an HTML fragment of the same name is that table for
+            // machines; the page shows the fragment only.
+            let shown_on_page = |n: &&String| !(n.ends_with(".json") && input.files.contains_key(&n.replace(".json", ".html")));
+            let contributed = input.files.keys().filter(|n| n.starts_with("report/")).filter(shown_on_page);
             if is_own && shown.as_ref().is_some_and(|s| !s.contains(role.as_str())) {
-                figures_left_out += contributed.filter(|(n, _)| Path::new(n).extension().is_some_and(|e| EXTENSIONS.iter().any(|x| e == *x))).count();
+                figures_left_out += contributed.filter(|n| Path::new(n).extension().is_some_and(|e| EXTENSIONS.iter().any(|x| e == *x))).count();
             } else {
-                for (name, path) in contributed {
-                    figures.extend(Figure::load(&format!("{role}: {name}"), name, path)?);
+                for name in contributed {
+                    if let Some(mut figure) = Figure::load(&caption(name, &input.files)?, name, &input.files[name])? {
+                        figure.stage = Some(role.clone());
+                        figures.push(figure);
+                    }
                 }
             }
-            stages.push(StageRow {
-                label: role.clone(),
-                kind: kind.clone(),
-                key: input.meta.get(META_KEY).and_then(|k| k.as_str()).map_or_else(String::new, |k| k.chars().take(12).collect()),
-                seconds: input.meta.get(META_SECONDS).and_then(serde_json::Value::as_f64).unwrap_or(0.0),
-                metrics: if is_own { Vec::new() } else { metrics(input) },
-                failure: None,
-            });
+            if kind == "compare" {
+                matches.push(Match::of(role, input)?);
+            }
+            let outputs = input.files.iter().map(|(n, path)| Ok((n.clone(), std::path::absolute(path).with_context(|| format!("resolving {}", path.display()))?))).collect::<anyhow::Result<_>>()?;
+            let key = input.meta.get(META_KEY).and_then(|k| k.as_str()).unwrap_or_default().to_string();
+            let seconds = input.meta.get(META_SECONDS).and_then(serde_json::Value::as_f64).unwrap_or(0.0);
+            stages.push(row(key, seconds, if is_own { Vec::new() } else { metrics(input) }, outputs, None));
         }
         if let Some(table) = &sweep {
             std::fs::write(ctx.out_dir().join(SWEEP_CSV), table.to_csv()).with_context(|| format!("writing {SWEEP_CSV}"))?;
@@ -204,7 +235,10 @@ impl Stage for ReportStage {
             description: p.description.clone(),
             incomplete: incomplete(&stages),
             stages,
+            comparisons: matches.len(),
+            metrics: crate::report::verdict::best(matches),
             sweep,
+            provenance: Provenance::now(p.manifest.clone(), p.manifest_hash.clone()),
             figures,
             figures_left_out,
         };
@@ -366,14 +400,17 @@ mod tests {
         assert!(out.iter().all(|o| o.state == State::Ran), "{out:?}");
         let record = cache.record(&out[report.0].key.unwrap()).unwrap().unwrap();
         let html = std::fs::read_to_string(cache.object_path(&record.outputs["report.html"])).unwrap();
-        for expected in ["<p id=\"note\">setup</p>", "<svg id=\"plot2\">", "<svg id=\"plot3\">", "<th>fig.square</th>", "<td>9</td>", "<a href=\"sweep.csv\">"] {
+        for expected in ["<p id=\"note\">setup</p>", "<svg id=\"plot2\">", "<svg id=\"plot3\">", "<th>fig.square</th>", "<td>9</td>", "<a href=\"sweep.csv\">", "<figcaption>Plot</figcaption>"] {
             assert!(html.contains(expected), "{expected} missing from the report");
         }
-        assert!(html.contains("No metrics beyond those in the sweep table."), "a sweep point's metrics are in the sweep table only");
+        assert!(!html.contains("<dt>square</dt>"), "a sweep point's metrics are in the sweep table only");
         assert!(!html.contains("hidden"), "only files under report/ are embedded");
         let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(cache.object_path(&record.outputs["summary.json"])).unwrap()).unwrap();
         assert_eq!(summary["sweep"]["rows"], serde_json::json!([["a", "4"], ["b", "9"]]));
-        assert_eq!(summary["stages"][0]["key"].as_str().unwrap().len(), 12);
+        let stage = &summary["stages"][0];
+        assert_eq!(stage["key"].as_str().unwrap().len(), 64, "the whole key: {stage}");
+        let plot = std::path::Path::new(stage["outputs"]["report/plot.svg"].as_str().unwrap());
+        assert!(plot.is_absolute() && std::fs::read_to_string(plot).unwrap().starts_with("<svg id=\"plot2\">"), "each output by name, at its path: {stage}");
         assert_eq!(std::fs::read_to_string(cache.object_path(&record.outputs["sweep.csv"])).unwrap(), "description,fig.square\na,4\nb,9\n");
     }
 
@@ -435,10 +472,10 @@ mod tests {
         let html = std::fs::read_to_string(out.join("report.html")).unwrap();
         // The first, the last and the extremes of each metric are shown, with their figures.
         for shown in [
-            "<td>1</td><td>first</td><td>0</td><td>6250000</td>",
-            "<td>2500</td><td>highest fig.square</td><td>2499</td><td>24990001</td>",
-            "<td>2501</td><td>lowest fig.square</td><td>2500</td><td>0</td>",
-            "<td>5000</td><td>last</td><td>4999</td>",
+            "<td>1</td><td>first</td><td>0</td><td>6,250,000</td>",
+            "<td>2500</td><td>highest fig.square</td><td>2,499</td><td>24,990,001</td>",
+            "<td>2501</td><td>lowest fig.square</td><td>2,500</td><td>0</td>",
+            "<td>5000</td><td>last</td><td>4,999</td>",
             "<svg id=\"plot2500\">",
             "<svg id=\"plot4999\">",
             "<svg id=\"plot0\">",
