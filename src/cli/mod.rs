@@ -11,6 +11,7 @@ mod ies;
 mod logging;
 mod summary;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
@@ -357,7 +358,21 @@ fn run(cli: &Cli, args: &RunArgs) -> anyhow::Result<ExitCode> {
     if replanned || log.published != before {
         log.save(&cache, &invocation)?;
     }
-    let summary = summary::Summary::new(&outcomes, reports, started.elapsed().as_secs_f64());
+    let results: std::collections::HashMap<&str, _> = log.nodes.iter().filter_map(|n| Some((n.label.as_str(), n.result.as_ref()?))).collect();
+    let outputs = |label: &str| -> BTreeMap<String, PathBuf> {
+        results
+            .get(label)
+            .into_iter()
+            .flat_map(|r| &r.outputs)
+            .map(|(name, object)| {
+                (
+                    name.clone(),
+                    std::path::absolute(cache.object_path(object)).unwrap_or_else(|_| cache.object_path(object)),
+                )
+            })
+            .collect()
+    };
+    let summary = summary::Summary::new(&outcomes, &outputs, reports, started.elapsed().as_secs_f64());
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     }

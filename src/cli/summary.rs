@@ -1,5 +1,6 @@
 //! The end-of-run summary: one screen for people, JSON for machines.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use photomatch::dag::{Outcome, State};
@@ -19,6 +20,19 @@ pub struct ReportPaths {
     pub incomplete: Option<String>,
 }
 
+/// A stage's outcome and, when it has a result, each output file by name at its absolute
+/// path in the cache (`"render.exr": "/…/cache/objects/ab/…"`), so a script needs no
+/// knowledge of the cache's layout.
+#[derive(Debug, Serialize)]
+pub struct StageLine<'a> {
+    /// What happened.
+    #[serde(flatten)]
+    pub outcome: &'a Outcome,
+    /// Output files by name.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub outputs: BTreeMap<String, PathBuf>,
+}
+
 /// Counts, timing, every stage's outcome, report paths.
 #[derive(Debug, Serialize)]
 pub struct Summary<'a> {
@@ -34,15 +48,15 @@ pub struct Summary<'a> {
     pub would_run: usize,
     /// Wall time of the whole command, seconds.
     pub wall_seconds: f64,
-    /// Every stage.
-    pub stages: &'a [Outcome],
+    /// Every stage, with its output files.
+    pub stages: Vec<StageLine<'a>>,
     /// The reports.
     pub reports: Vec<ReportPaths>,
 }
 
 impl<'a> Summary<'a> {
-    /// Counts the outcomes.
-    pub fn new(stages: &'a [Outcome], reports: Vec<ReportPaths>, wall_seconds: f64) -> Self {
+    /// Counts the outcomes; `outputs` gives a stage's output files by its label.
+    pub fn new(stages: &'a [Outcome], outputs: &dyn Fn(&str) -> BTreeMap<String, PathBuf>, reports: Vec<ReportPaths>, wall_seconds: f64) -> Self {
         let count = |f: fn(&State) -> bool| stages.iter().filter(|o| f(&o.state)).count();
         Summary {
             ran: count(|s| matches!(s, State::Ran)),
@@ -51,7 +65,13 @@ impl<'a> Summary<'a> {
             skipped: count(|s| matches!(s, State::Skipped { .. })),
             would_run: count(|s| matches!(s, State::WouldRun(_))),
             wall_seconds,
-            stages,
+            stages: stages
+                .iter()
+                .map(|outcome| StageLine {
+                    outcome,
+                    outputs: outputs(&outcome.label),
+                })
+                .collect(),
             reports,
         }
     }
