@@ -85,7 +85,7 @@ fn a_sweep_compares_each_render_with_the_photo_and_reports_it() {
         assert!(text.contains(column), "the sweep table has {column}: {text:.2000}");
     }
     let html = std::fs::read_to_string(d.join("reports/matched/report.html")).unwrap();
-    for shown in ["Comparison with the photograph", "side_by_side.png", "relative_difference.svg", "z_map.svg", "crop_left_wall.png", "camera raw, as the render EXR"] {
+    for shown in ["Comparison with the photograph", "Side by side", "Relative difference", "Z map", "Crop left wall", "camera raw, as the render EXR"] {
         assert!(html.contains(shown), "the report shows {shown}");
     }
 }

@@ -65,7 +65,7 @@ fn a_failed_stage_still_gets_a_report_that_says_what_failed_and_why() {
 
     let html = std::fs::read_to_string(dir.path().join("reports/p/report.html")).unwrap();
     let headline = html.find("<h2>1 of 3 stages failed, 1 skipped</h2>").expect("the headline");
-    assert!(headline < html.find("<h2>Stages</h2>").unwrap(), "the failures are at the top");
+    assert!(headline < html.find("<h2>Verdict</h2>").unwrap(), "the failures are at the top");
     for expected in [
         "<strong>p&#x2f;calibrate</strong> (calibrate) failed:",
         "broken.png is not a readable PNG",
@@ -77,7 +77,7 @@ fn a_failed_stage_still_gets_a_report_that_says_what_failed_and_why() {
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("reports/p/summary.json")).unwrap()).unwrap();
     let stages = summary["stages"].as_array().unwrap();
     let photograph = stages.iter().find(|s| s["kind"] == "photograph").unwrap();
-    assert!(photograph.get("failure").is_none() && photograph["key"].as_str().unwrap().len() == 12, "the stage that finished is shown as usual: {photograph}");
+    assert!(photograph.get("failure").is_none() && photograph["key"].as_str().unwrap().len() == 64, "the stage that finished is shown as usual: {photograph}");
     let log = stages.iter().find(|s| s["kind"] == "calibrate").unwrap()["failure"]["failed"]["log"].as_str().unwrap().to_string();
     assert!(std::fs::read_to_string(dir.path().join("cache").join(&log)).unwrap().contains("broken.png"), "the log is where the report says, in the cache");
 

@@ -29,17 +29,15 @@ fn a_small_study_runs_into_the_report() {
     let run: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(run["ran"], 2, "{run}");
     let html = std::fs::read_to_string(dir.path().join("reports/s/report.html")).unwrap();
-    for name in ["spectral_resolution.html", "spectral_resolution.json", "spectral_resolution.svg", "spectral_resolution_hero.json", "spectral_resolution_hero.svg"] {
-        assert!(html.contains(&format!("report&#x2f;{name}")), "the report lacks {name}");
-    }
+    // The tables as HTML (their JSON twins are for machines, named in summary.json) and both plots.
+    assert!(html.contains("<table") && html.contains("Spectral resolution hero"), "the report lacks the study's tables and figures");
     assert_eq!(html.matches("<svg").count(), 2);
     // Nine boxes over 380–780 nm under A: BabelColor agrees with the notes' Ohta 1.23 within 0.1.
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("reports/s/summary.json")).unwrap()).unwrap();
-    let table = summary["figures"].as_array().unwrap().iter().find(|f| f["name"].as_str().unwrap().ends_with("report/spectral_resolution.json")).unwrap();
-    let columns: Vec<&str> = table["body"]["columns"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
-    let (bins, mean) = (columns.iter().position(|c| *c == "bins").unwrap(), columns.iter().position(|c| *c == "mean_de00").unwrap());
-    let nine = table["body"]["rows"].as_array().unwrap().iter().find(|r| r[bins] == "9").unwrap();
-    let mean: f64 = nine[mean].as_str().unwrap().parse().unwrap();
+    let stage = summary["stages"].as_array().unwrap().iter().find(|s| s["kind"] == "spectral_resolution").unwrap();
+    let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(stage["outputs"]["report/spectral_resolution.json"].as_str().unwrap()).unwrap()).unwrap();
+    let nine = rows.as_array().unwrap().iter().find(|r| r["bins"] == 9).unwrap();
+    let mean = nine["mean_de00"].as_f64().unwrap();
     assert!((mean - 1.23).abs() < 0.15, "{mean}");
 }
 

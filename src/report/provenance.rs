@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 /// The report's provenance section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
-    /// The manifest file, as given on the command line.
+    /// The manifest's file name.
     pub manifest: String,
     /// BLAKE3 of the manifest as parsed (so comments and formatting do not change it), hex.
     pub manifest_hash: String,

@@ -73,10 +73,11 @@ pub struct ReportParams {
     pub sweep: Option<SweepParams>,
     /// Captions of the manifest's `report.include` files (the files are `Stage::files`).
     pub includes: Vec<String>,
-    /// The manifest file.
+    /// The manifest's file name (not its path, which depends on where `run` was started).
     pub manifest: String,
-    /// BLAKE3 of the manifest as parsed, hex: see [`crate::report::Provenance`].
-    pub manifest_hash: String,
+    /// BLAKE3 of the whole manifest as parsed, hex: see [`crate::report::Provenance`]. (Its
+    /// name sorts last, so `status` names a changed title or sweep first, not the hash.)
+    pub whole_manifest_hash: String,
 }
 
 /// The sweep as the report needs it.
@@ -139,8 +140,8 @@ pub fn plan(exp: &Experiment, variants: &[PlannedVariant], reads: &mut Reads, bu
         stages,
         sweep,
         includes: report.include.iter().map(|p| p.value.display().to_string()).collect(),
-        manifest: exp.source.file.display().to_string(),
-        manifest_hash: blake3::hash(&serde_json::to_vec(&exp.manifest)?).to_hex().to_string(),
+        manifest: exp.source.file.file_name().map_or_else(|| exp.source.file.display().to_string(), |n| n.to_string_lossy().into_owned()),
+        whole_manifest_hash: blake3::hash(&serde_json::to_vec(&exp.manifest)?).to_hex().to_string(),
     };
     let includes = report.include.iter().map(|p| reads.resolve(&p.value)).collect();
     let deps: Vec<(String, NodeId)> = ids.iter().map(|&id| (label(id), id)).collect();
@@ -238,7 +239,7 @@ impl Stage for ReportStage {
             comparisons: matches.len(),
             metrics: crate::report::verdict::best(matches),
             sweep,
-            provenance: Provenance::now(p.manifest.clone(), p.manifest_hash.clone()),
+            provenance: Provenance::now(p.manifest.clone(), p.whole_manifest_hash.clone()),
             figures,
             figures_left_out,
         };
