@@ -95,8 +95,7 @@ fn the_report_fits_1280_pixels_and_every_image_loads_in_chromium() {
     // summary.json names the render's EXR in the cache: no need to know the cache's layout.
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("reports/photo_source/summary.json")).unwrap()).unwrap();
     let render = summary["stages"].as_array().unwrap().iter().find(|s| s["kind"] == "render").unwrap();
-    let exr = Path::new(render["outputs"]["render.exr"].as_str().unwrap());
-    assert!(exr.is_absolute(), "{exr:?}");
+    let exr = d.join("cache").join(render["outputs"]["render.exr"].as_str().unwrap());
     std::fs::copy(exr, d.join("photo.exr")).unwrap();
 
     let compare = "compare:\n  photo: photo.exr\n  regions:\n    - {name: left wall, rect: [2, 2, 10, 14]}\n";

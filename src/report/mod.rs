@@ -18,8 +18,10 @@
 //!
 //! `summary.json` holds [`ReportData`]: `metrics` (the verdict's numbers), `provenance`,
 //! and `stages`, each with its full key, seconds, metrics (`[name, value]`, full precision)
-//! and `outputs`: each output file by name and its absolute path in the cache, so a script
-//! finds a render's EXR without reading the cache's internals.
+//! and `outputs`: each output file by name and its path relative to the cache directory
+//! (`objects/ab/…`: summary.json is cached, so it names no place outside the cache; `run
+//! --json` gives the same paths absolute), so a script finds a render's EXR without reading
+//! the cache's internals.
 //!
 //! Both stay proportionate to what they show at any sweep size: `summary.json` holds each
 //! stage once and the sweep table once (a variant's metrics only there); past
@@ -104,7 +106,7 @@ pub struct StageRow {
     /// sweep point, whose metrics are in the sweep table.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub metrics: Vec<(String, String)>,
-    /// Its output files by name, at their absolute paths in the cache.
+    /// Its output files by name, at their paths relative to the cache directory.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub outputs: BTreeMap<String, PathBuf>,
     /// Why the stage has no result (it failed, or was skipped); absent when it finished.
@@ -189,6 +191,9 @@ struct Section<'a> {
 struct StageBlock<'a> {
     row: &'a StageRow,
     figures: Vec<&'a Figure>,
+    /// The stage contributed an HTML fragment: its own formatted table of what it found, so
+    /// the list of its metrics, which would repeat it, is folded away.
+    has_table: bool,
 }
 
 /// The stages of each of [`SECTIONS`] that have something to show (metrics or figures), in
@@ -209,9 +214,9 @@ fn sections(data: &ReportData) -> Vec<Section<'_>> {
                 .stages
                 .iter()
                 .filter(|s| s.section == id)
-                .map(|row| StageBlock {
-                    row,
-                    figures: by_stage.remove(row.label.as_str()).unwrap_or_default(),
+                .map(|row| {
+                    let figures = by_stage.remove(row.label.as_str()).unwrap_or_default();
+                    StageBlock { row, has_table: figures.iter().any(|f| matches!(f.body, Body::Html { .. })), figures }
                 })
                 .filter(|b| !b.row.metrics.is_empty() || !b.figures.is_empty())
                 .collect(),

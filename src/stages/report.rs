@@ -222,7 +222,7 @@ impl Stage for ReportStage {
             if kind == "compare" {
                 matches.push(Match::of(role, input)?);
             }
-            let outputs = input.files.iter().map(|(n, path)| Ok((n.clone(), std::path::absolute(path).with_context(|| format!("resolving {}", path.display()))?))).collect::<anyhow::Result<_>>()?;
+            let outputs = input.files.iter().map(|(n, path)| (n.clone(), in_cache(path))).collect();
             let key = input.meta.get(META_KEY).and_then(|k| k.as_str()).unwrap_or_default().to_string();
             let seconds = input.meta.get(META_SECONDS).and_then(serde_json::Value::as_f64).unwrap_or(0.0);
             stages.push(row(key, seconds, if is_own { Vec::new() } else { metrics(input) }, outputs, None));
@@ -247,6 +247,17 @@ impl Stage for ReportStage {
         ctx.write_json("summary.json", &data)?;
         ctx.set_meta("figures", data.figures.len());
         Ok(())
+    }
+}
+
+/// A cached object's path relative to the cache directory (`objects/ab/cdef…`), so that
+/// summary.json, itself cached, does not depend on where the cache is (`run --json` gives
+/// absolute paths); a path outside a cache as it is.
+fn in_cache(path: &Path) -> PathBuf {
+    let parts: Vec<_> = path.components().collect();
+    match parts.iter().rposition(|c| c.as_os_str() == "objects") {
+        Some(at) => parts[at..].iter().collect(),
+        None => path.to_path_buf(),
     }
 }
 
@@ -411,7 +422,7 @@ mod tests {
         let stage = &summary["stages"][0];
         assert_eq!(stage["key"].as_str().unwrap().len(), 64, "the whole key: {stage}");
         let plot = std::path::Path::new(stage["outputs"]["report/plot.svg"].as_str().unwrap());
-        assert!(plot.is_absolute() && std::fs::read_to_string(plot).unwrap().starts_with("<svg id=\"plot2\">"), "each output by name, at its path: {stage}");
+        assert!(plot.starts_with("objects") && std::fs::read_to_string(cache.root().join(plot)).unwrap().starts_with("<svg id=\"plot2\">"), "each output by name, at its path in the cache: {stage}");
         assert_eq!(std::fs::read_to_string(cache.object_path(&record.outputs["sweep.csv"])).unwrap(), "description,fig.square\na,4\nb,9\n");
     }
 
