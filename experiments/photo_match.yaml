@@ -5,8 +5,8 @@ description: >
   size, a glossy grey sphere, a BK7 glass ball, a diffuse table and walls) lit by a
   recessed LED downlight's measured IES distribution with an incandescent 2856 K spectrum,
   seen by a 35 mm thin-lens camera at f/8. The photographs come from the `photograph`
-  stage: two chart photographs (CIE A and D65) calibrate the camera's sensitivities (in the
-  PCA prior of the other cameras) and response; one photograph of the scene, made with a
+  stage: two chart photographs (CIE A and D65), sRGB-encoded, calibrate the camera's
+  sensitivities (in the PCA prior of the other cameras); one photograph of the scene, made with a
   Phong exponent only that stage knows, is compared with the renders through the calibrated
   camera at nine log-spaced exponents, over the sphere and the chart's patches.
 spectra:
@@ -34,8 +34,11 @@ photograph:
 calibrate:
   photos: photograph
   chart: ohta
-  response: {greys: {order: 5}}
-  basis: {prior: {components: 2, cameras: ../data/cameras, exclude: [rawtoaces_nikon_d5100.csv]}}
+  # The photographs are sRGB-encoded PNGs, as their files declare: the calibration takes
+  # that curve rather than fitting one to the six greys, whose fit is the study's largest
+  # colour error (chart ΔE00 3.4 instead of 1.1 on this scene; issue 14).
+  response: {given: srgb}
+  basis: {prior: {components: 3, cameras: ../data/cameras, exclude: [rawtoaces_nikon_d5100.csv]}}
   wavelengths: [400, 720, 10]
   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv
 camera: {from: calibrate}
