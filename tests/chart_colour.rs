@@ -115,7 +115,7 @@ fn each_chart_patch_gets_a_delta_e_through_the_calibrated_camera() {
     let chart = chart_colour(d, "photo_a.exr");
     let patches = chart["patches"].as_array().unwrap();
     assert_eq!(patches.len(), 24, "{chart}");
-    assert_eq!(patches[12]["name"], "delta_e2000");
+    assert_eq!(patches[12]["patch"], "chart.patch_13");
     let (mean, max) = (chart["mean"].as_f64().unwrap(), chart["max"].as_f64().unwrap());
     // The calibrated camera predicts the true one's colours within the study's target.
     assert!(mean < 2.0 && max < 6.0, "mean {mean}, max {max}: {chart}");

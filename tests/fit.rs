@@ -67,7 +67,7 @@ fn a_sweep_compared_with_a_photo_of_one_of_its_points_fits_that_point() {
     assert!(fit["truth"].is_null(), "no stage knows the truth here");
     let html = std::fs::read_to_string(d.join("reports/swept/report.html")).unwrap();
     for text in [
-        "<h2>Fit</h2>",
+        "<h3 id=\"fit\">Fit</h3>",
         "Fitted by compare.blocks.relative_mse: scene.materials.glossy.phong.exponent = ",
         "refined best",
         "68 % interval from Monte Carlo noise",

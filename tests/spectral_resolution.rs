@@ -35,7 +35,7 @@ fn a_small_study_runs_into_the_report() {
     // Nine boxes over 380–780 nm under A: BabelColor agrees with the notes' Ohta 1.23 within 0.1.
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("reports/s/summary.json")).unwrap()).unwrap();
     let stage = summary["stages"].as_array().unwrap().iter().find(|s| s["kind"] == "spectral_resolution").unwrap();
-    let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(stage["outputs"]["report/spectral_resolution.json"].as_str().unwrap()).unwrap()).unwrap();
+    let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("cache").join(stage["outputs"]["report/spectral_resolution.json"].as_str().unwrap())).unwrap()).unwrap();
     let nine = rows.as_array().unwrap().iter().find(|r| r["bins"] == 9).unwrap();
     let mean = nine["mean_de00"].as_f64().unwrap();
     assert!((mean - 1.23).abs() < 0.15, "{mean}");

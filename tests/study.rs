@@ -82,6 +82,13 @@ fn the_reduced_study_recovers_the_neighbourhood_of_the_true_exponent() {
     let (exponent, ball) = (column("scene.materials.ball.phong.exponent"), column("compare.ball.relative_mse"));
     let table: Vec<(f64, f64)> = rows.map(|r| (r[exponent].parse().unwrap(), r[ball].parse().unwrap())).collect();
     let best = table.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    // Every point compares the chart's 24 patches in colour through the calibrated camera.
+    let chart = column("compare.chart.delta_e2000_mean");
+    let csv_rows: Vec<Vec<String>> = csv.lines().skip(1).map(|l| l.split(',').map(str::to_string).collect()).collect();
+    for r in &csv_rows {
+        let de: f64 = r[chart].parse().unwrap();
+        assert!(de > 0.0 && de < 3.0, "mean ΔE00 of the chart {de} at the reduced size");
+    }
     assert_eq!(best.0, 200.0, "the ball's relative MSE is lowest at the exponent nearest the truth 180: {table:?}");
 
     let second: serde_json::Value =

@@ -32,11 +32,11 @@ use crate::calibrate::response::ResponseCurve;
 use crate::compare::colour::CameraToXyz;
 use crate::compare::display::{Display, IDENTITY};
 use crate::compare::evaluate::{Comparison, Settings, beyond_noise, evaluate, unit, window};
-use crate::compare::evaluate::{Metric, RegionMetrics};
+use crate::compare::evaluate::RegionMetrics;
 use crate::compare::exposure::{Exposure, ExposureSpec};
 use crate::compare::figures;
 use crate::compare::image::Image;
-use crate::compare::noise::{EXPECTED_BEYOND, Z_THRESHOLD};
+use crate::compare::noise::{EXPECTED_BEYOND, NoiseFloor, Z_THRESHOLD};
 use crate::compare::objects::ObjectMap;
 use crate::compare::pair::Pair;
 use crate::compare::photo::{self, Response};
@@ -102,8 +102,8 @@ struct ChartColour<'a> {
     matrix: &'a ColourMatrix,
     /// The white point the patches' L*a*b* are taken against (from the photo's white patch).
     white: [f64; 3],
-    /// Per patch: its name, ΔE00 and noise floor.
-    patches: Vec<&'a Metric>,
+    /// Per patch, in chart order.
+    patches: Vec<PatchColour<'a>>,
     /// Mean ΔE00 over the patches.
     mean: f64,
     /// The largest.
@@ -168,6 +168,17 @@ struct Record<'a> {
 struct Definition {
     unit: &'static str,
     window: &'static str,
+}
+
+/// One chart patch's colour difference.
+#[derive(Serialize)]
+struct PatchColour<'a> {
+    /// The patch (`chart.patch_13`).
+    patch: &'a str,
+    /// ΔE00 of its means, render against photo.
+    delta_e2000: f64,
+    /// What a perfect model's render would show, from the render's noise.
+    noise: Option<NoiseFloor>,
 }
 
 /// Names of the patch regions of chart `object`, in chart order.
@@ -343,7 +354,14 @@ impl Stage for CompareStage {
             let file = format!("crop_{}.png", file_name(&r.name));
             figures::side_by_side_png(&report.join(file), &display, &camera_pair.render.crop(b), &camera_pair.reference.crop(b))?;
         }
-        let html = table(&camera, luminance.as_ref(), shift.as_ref(), &edge_pixels, verdict);
+        let chart = match (&p.colour, &colour) {
+            (Some(c), Some((fit, space))) => Some(chart_colour(c, fit, space, &patches)?),
+            _ => None,
+        };
+        let mut html = table(&camera, luminance.as_ref(), shift.as_ref(), &edge_pixels, verdict);
+        if let Some(chart) = &chart {
+            html.push_str(&chart_table(chart));
+        }
         std::fs::write(report.join("comparison.html"), html).context("writing report/comparison.html")?;
         for (c, scope) in [(Some(&camera), ""), (luminance.as_ref(), "luminance.")] {
             for r in c.iter().flat_map(|c| &c.regions) {
@@ -360,10 +378,6 @@ impl Stage for CompareStage {
         if let Some(v) = verdict {
             ctx.set_meta("beyond_noise", v);
         }
-        let chart = match (&p.colour, &colour) {
-            (Some(c), Some((fit, space))) => Some(chart_colour(c, fit, space, &patches)?),
-            _ => None,
-        };
         if let Some(chart) = &chart {
             ctx.set_meta("chart.delta_e2000_mean", chart.mean);
             ctx.set_meta("chart.delta_e2000_max", chart.max);
@@ -381,15 +395,41 @@ impl Stage for CompareStage {
 /// The chart's ΔE00 summary from its patches' comparisons (each has `delta_e2000`, or the
 /// note of why not, which fails the summary: a chart with a black patch is not a chart).
 fn chart_colour<'a>(c: &'a ColourParams, fit: &'a ColourMatrix, space: &CameraToXyz, patches: &'a [RegionMetrics]) -> anyhow::Result<ChartColour<'a>> {
-    let values: Vec<&Metric> = patches
+    let values: Vec<PatchColour> = patches
         .iter()
-        .map(|r| r.metrics.iter().find(|m| m.name == "delta_e2000").with_context(|| format!("patch {}: no ΔE00 ({})", r.region, r.notes.join("; "))))
+        .map(|r| {
+            let m = r.metrics.iter().find(|m| m.name == "delta_e2000").with_context(|| format!("patch {}: no ΔE00 ({})", r.region, r.notes.join("; ")))?;
+            Ok(PatchColour { patch: &r.region, delta_e2000: m.value, noise: m.noise })
+        })
         .collect::<anyhow::Result<_>>()?;
-    let mean = values.iter().map(|m| m.value).sum::<f64>() / values.len() as f64;
-    let max = values.iter().map(|m| m.value).fold(0.0, f64::max);
+    let mean = values.iter().map(|m| m.delta_e2000).sum::<f64>() / values.len() as f64;
+    let max = values.iter().map(|m| m.delta_e2000).fold(0.0, f64::max);
     let floors: Option<Vec<f64>> = values.iter().map(|m| m.noise.map(|n| n.mean)).collect();
     let noise_floor_mean = floors.map(|f| f.iter().sum::<f64>() / f.len() as f64);
     Ok(ChartColour { object: &c.chart, lamp: &c.lamp.0, matrix: fit, white: space.white.to_array(), patches: values, mean, max, noise_floor_mean })
+}
+
+/// The chart's ΔE00 laid out as the chart is (six columns, four rows), with the summary.
+fn chart_table(c: &ChartColour) -> String {
+    let mut h = format!(
+        "<h4>ColorChecker, CIEDE2000 per patch</h4>\n<p>Through the calibration's camera-to-XYZ matrix under lamp {}: mean {:.2}, largest {:.2}{}. The matrix's own error on the calibration chart: mean {:.2}, largest {:.2}.</p>\n<table>\n",
+        escape(c.lamp),
+        c.mean,
+        c.max,
+        c.noise_floor_mean.map_or_else(String::new, |n| format!(" (a perfect model would show {n:.2} from the render's noise)")),
+        c.matrix.chart_delta_e_mean,
+        c.matrix.chart_delta_e_max
+    );
+    for row in c.patches.chunks(6) {
+        h.push_str("<tr>");
+        for p in row {
+            let number = p.patch.rsplit('_').next().unwrap_or(p.patch);
+            let _ = write!(h, "<td title=\"{}\">{number}: <b>{:.2}</b></td>", escape(p.patch), p.delta_e2000);
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+    h
 }
 
 /// A region's name as a file name: letters, digits, `-` and `.` kept, the rest `_`.
