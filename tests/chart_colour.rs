@@ -4,6 +4,7 @@
 //! photographs of that camera (the prior without it), renders the same scene through the
 //! calibrated curves and compares. Its 24 patches get a ΔE00 each, well within the study's
 //! target (mean ≤ 2); a photo of the scene under another lamp (D65 for A) is told apart.
+//! Files are found through `run --json`, which names each stage's outputs.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -63,25 +64,26 @@ calibrate:
   wavelengths: [400, 720, 10]
 ";
 
-fn walk(dir: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() { files.extend(walk(&path)) } else { files.push(path) }
-    }
-    files
+/// The output `name` of the stage of kind `kind` in `run --json`'s report, at its absolute
+/// path, for each such stage.
+fn outputs(run: &Output, kind: &str, name: &str) -> Vec<PathBuf> {
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let stages = json["stages"].as_array().unwrap();
+    stages
+        .iter()
+        .filter(|s| s["kind"] == kind)
+        .map(|s| PathBuf::from(s["outputs"][name].as_str().unwrap_or_else(|| panic!("{kind}: no {name} in {s}"))))
+        .collect()
 }
 
 /// Renders the chart under `lamp` through the true camera and leaves the EXR at `photo`.
 fn photograph(d: &Path, lamp: &str, photo: &str) {
-    let cache = format!("cache_{photo}");
     std::fs::write(d.join("source.yaml"), manifest(lamp, &format!("{{csv: {{file: {DATA}/cameras/{TRUE_CAMERA}}}}}"), "")).unwrap();
-    let out = photomatch(d, &["run", "--cache", &cache, "--reports", "reports", "source.yaml"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let exrs: Vec<PathBuf> =
-        walk(&d.join(&cache).join("objects")).into_iter().filter(|p| std::fs::read(p).unwrap().starts_with(&[0x76, 0x2f, 0x31, 0x01])).collect();
-    assert_eq!(exrs.len(), 1, "{exrs:?}");
-    std::fs::copy(&exrs[0], d.join(photo)).unwrap();
+    let run = photomatch(d, &["run", "--json", "--cache", "cache", "--reports", "reports", "source.yaml"]);
+    let exr = outputs(&run, "render", "render.exr");
+    assert_eq!(exr.len(), 1, "{exr:?}");
+    std::fs::copy(&exr[0], d.join(photo)).unwrap();
 }
 
 /// The `chart` record of the study's comparison with `photo`.
@@ -90,21 +92,14 @@ fn chart_colour(d: &Path, photo: &str) -> serde_json::Value {
         CALIBRATION.replace("CAMERAS", &format!("{DATA}/cameras")).replace("CAMERA", &format!("{DATA}/cameras/{TRUE_CAMERA}")).replace("TRUE", TRUE_CAMERA);
     let compare = format!("{calibration}compare:\n  photo: {photo}\n  metrics: [delta_e2000, relative_mse]\n  lamp: A\n");
     std::fs::write(d.join("study.yaml"), manifest("A", "{from: calibrate}", &compare)).unwrap();
-    let out = photomatch(d, &["run", "--json", "--cache", "cache", "--reports", "reports", "study.yaml"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let run = photomatch(d, &["run", "--json", "--cache", "cache", "--reports", "reports", "study.yaml"]);
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("reports/study/summary.json")).unwrap()).unwrap();
     assert!(summary.to_string().contains("chart.delta_e2000_mean"), "the chart's mean ΔE00 is a metric of the report: {summary:.2000}");
-    let records = walk(&d.join("cache/records")).into_iter().map(|p| serde_json::from_slice::<serde_json::Value>(&std::fs::read(p).unwrap()).unwrap());
-    let mut found = Vec::new();
-    for r in records.filter(|r| r["kind"] == "compare") {
-        let hash = r["outputs"]["comparison.json"].as_str().unwrap().to_string();
-        let c: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("cache/objects").join(&hash[..2]).join(&hash[2..])).unwrap()).unwrap();
-        if c["photo"] == photo {
-            found.push(c["chart"].clone());
-        }
-    }
-    assert_eq!(found.len(), 1);
-    found.remove(0)
+    let comparisons = outputs(&run, "compare", "comparison.json");
+    assert_eq!(comparisons.len(), 1);
+    let c: serde_json::Value = serde_json::from_slice(&std::fs::read(&comparisons[0]).unwrap()).unwrap();
+    assert_eq!(c["photo"], photo);
+    c["chart"].clone()
 }
 
 #[test]
