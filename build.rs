@@ -1,5 +1,6 @@
 //! Embeds the git commit the binary is built from as `PHOTOMATCH_GIT_COMMIT` (the full hash,
-//! `-dirty` appended when tracked files differ from it), for the report's provenance. Built
+//! `-dirty` appended when tracked files differ from it), for the report's provenance, and
+//! the compiler's version as `PHOTOMATCH_RUSTC`, for an archive entry's toolchain. Built
 //! from outside a git checkout (a source archive, crates.io), the variable is not set and the
 //! report says the commit is unknown.
 
@@ -12,6 +13,10 @@ fn git(args: &[&str]) -> Option<String> {
 }
 
 fn main() {
+    // The compiler, for an archive entry's toolchain.
+    if let Some(version) = std::env::var_os("RUSTC").and_then(|rustc| Command::new(rustc).arg("--version").output().ok()).filter(|o| o.status.success()) {
+        println!("cargo:rustc-env=PHOTOMATCH_RUSTC={}", String::from_utf8_lossy(&version.stdout).trim());
+    }
     // Rerun when the sources change (the dirty flag) or HEAD moves (a commit, a checkout).
     for path in ["src", "Cargo.toml", "build.rs"] {
         println!("cargo:rerun-if-changed={path}");

@@ -9,11 +9,13 @@
 //! (the path tracer), [`calibrate`] (camera response and sensitivities) and [`compare`]
 //! (render against photograph, with the render's noise in view), [`fit`] (a swept parameter
 //! fitted to a metric); [`plot`] draws the x–y
-//! figures stages put in their reports; every file a user names is opened through
+//! figures stages put in their reports; [`archive`] keeps each experiment's results per git
+//! commit, to list, compare and rerun them; every file a user names is opened through
 //! [`userfile`]; [`progress`] is what a long stage counts, shown as a bar or a log line.
 
 #![warn(missing_docs)]
 
+pub mod archive;
 pub mod cache;
 pub mod calibrate;
 pub mod compare;

@@ -1,9 +1,11 @@
-//! The command line: `validate`, `run`, `status`, `gc`, `verify`, `color`, `brdf`, `compare`, `ies`.
+//! The command line: `validate`, `run`, `status`, `gc`, `verify`, `color`, `brdf`, `compare`, `ies`,
+//! `archive`.
 //!
 //! Exit codes: 0 success; 1 a manifest is invalid, a stage failed or a file cannot be read;
 //! 2 bad usage: whatever clap rejects, and the [`UsageError`]s found after parsing. A closed
 //! pipe ends the program quietly (see [`main`]).
 
+mod archive;
 mod brdf;
 mod color;
 mod compare;
@@ -97,6 +99,9 @@ enum Command {
     /// What an IES LM-63 luminaire file says: its grid, symmetry and factors, the flux its
     /// candela table integrates to against the lumens it states, and its peak intensity.
     Ies(ies::IesArgs),
+    /// Run manifests and archive each experiment's results against the git commit holding
+    /// it; `archive list | show | diff | rerun | history` read the archive.
+    Archive(archive::ArchiveArgs),
 }
 
 #[derive(Args, Debug)]
@@ -119,6 +124,17 @@ struct RunArgs {
     /// Where reports are written: DIR/<experiment>/report.html.
     #[arg(long, value_name = "DIR", default_value = "reports")]
     reports: PathBuf,
+    /// After a successful run, archive each experiment's results against its git commit
+    /// (as `photomatch archive` does).
+    #[arg(long)]
+    archive: bool,
+    /// With --archive: archive even though the work tree has uncommitted changes (the
+    /// entry records the diff's hash and the changed files).
+    #[arg(long, requires = "archive")]
+    allow_dirty: bool,
+    /// With --archive: the archive directory.
+    #[arg(long, value_name = "DIR", default_value = photomatch::archive::DEFAULT_DIR)]
+    archive_dir: PathBuf,
 }
 
 /// A mistake on the command line that only shows once the command runs (a `--force` kind
@@ -191,6 +207,7 @@ fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
         Command::Brdf(args) => brdf::run(args).map(|()| ExitCode::SUCCESS),
         Command::Compare(args) => compare::run(args).map(|()| ExitCode::SUCCESS),
         Command::Ies(args) => ies::run(args).map(|()| ExitCode::SUCCESS),
+        Command::Archive(args) => archive::run(cli, args),
     }
 }
 
@@ -331,6 +348,9 @@ fn up_to_date_log(cache: &Cache, invocation: &Invocation) -> Option<PlanLog> {
 
 fn run(cli: &Cli, args: &RunArgs) -> anyhow::Result<ExitCode> {
     let started = std::time::Instant::now();
+    if args.archive {
+        archive::check(&args.files, args.allow_dirty)?;
+    }
     let cache = open_cache(cli)?;
     let invocation = Invocation::current(&args.files)?;
     let (outcomes, mut log, replanned) = match up_to_date_log(&cache, &invocation).filter(|_| args.force.is_none()) {
@@ -378,6 +398,9 @@ fn run(cli: &Cli, args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     if !cli.quiet || summary.failed > 0 {
         eprint!("{}", summary.screen(&outcomes));
+    }
+    if args.archive && summary.failed == 0 && !args.dry_run {
+        archive::archive_run(cli, &args.files, &outcomes, &cache, &args.archive_dir, args.allow_dirty)?;
     }
     Ok(if summary.failed > 0 { ExitCode::FAILURE } else { ExitCode::SUCCESS })
 }
