@@ -69,14 +69,26 @@ sweep:
   scene.materials.ball.phong.exponent: [10, 50, 200]
 ";
 
+/// The binary, to run in `dir` with the environment's log filter and cache left out.
+fn command(dir: &Path) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_photomatch"));
+    cmd.current_dir(dir).env_remove("RUST_LOG").env_remove("PHOTOMATCH_CACHE");
+    cmd
+}
+
 fn photomatch(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_photomatch")).current_dir(dir).env_remove("RUST_LOG").env_remove("PHOTOMATCH_CACHE").args(args).output().unwrap()
+    command(dir).args(args).output().unwrap()
 }
 
 /// `photomatch ARGS` in `dir`, which must succeed; its standard output.
 fn ok(dir: &Path, args: &[&str]) -> String {
     let out = photomatch(dir, args);
-    assert!(out.status.success(), "photomatch {args:?}: {}\n{}", String::from_utf8_lossy(&out.stderr), String::from_utf8_lossy(&out.stdout));
+    assert!(
+        out.status.success(),
+        "photomatch {args:?}: {}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -120,7 +132,12 @@ fn json(text: &str) -> serde_json::Value {
 
 /// The headline metric `name` of an index line or entry (`metrics` array).
 fn metric<'a>(of: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
-    of["metrics"].as_array().unwrap().iter().find(|m| m["name"] == name).unwrap_or_else(|| panic!("no {name} in {of}"))
+    of["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == name)
+        .unwrap_or_else(|| panic!("no {name} in {of}"))
 }
 
 #[test]
@@ -134,20 +151,37 @@ fn two_commits_are_listed_shown_and_diffed_and_an_unchanged_one_adds_no_objects(
 
     let list = json(&ok(repo, &["archive", "list", "--json"]));
     let lines = list.as_array().unwrap();
-    assert_eq!(lines.iter().map(|l| l["commit"]["hash"].as_str().unwrap()).collect::<Vec<_>>(), [first.as_str(), second.as_str()]);
+    assert_eq!(
+        lines.iter().map(|l| l["commit"]["hash"].as_str().unwrap()).collect::<Vec<_>>(),
+        [first.as_str(), second.as_str()]
+    );
     assert_eq!(lines[1]["commit"]["subject"], "second: a wrong exposure");
-    assert!(lines.iter().all(|l| l["experiment"] == "ball" && l["dirty"].is_null() && !l["commit"]["date"].as_str().unwrap().is_empty()));
+    assert!(
+        lines
+            .iter()
+            .all(|l| l["experiment"] == "ball" && l["dirty"].is_null() && !l["commit"]["date"].as_str().unwrap().is_empty())
+    );
     let text = ok(repo, &["archive", "list", "--experiment", "ball"]);
-    assert!(text.contains(&first[..12]) && text.contains("second: a wrong exposure") && text.contains("relative_mse="), "{text}");
+    assert!(
+        text.contains(&first[..12]) && text.contains("second: a wrong exposure") && text.contains("relative_mse="),
+        "{text}"
+    );
     assert!(ok(repo, &["archive", "list", "--experiment", "other"]).is_empty());
 
     // show, by a short hash: every stage with its key, the inputs with their hashes, the tool.
     let shown = json(&ok(repo, &["archive", "show", &second[..8], "--json"]));
     let entry = &shown[0];
-    assert_eq!((entry["commit"]["hash"].as_str(), entry["manifest"]["path"].as_str()), (Some(second.as_str()), Some("experiments/ball.yaml")));
+    assert_eq!(
+        (entry["commit"]["hash"].as_str(), entry["manifest"]["path"].as_str()),
+        (Some(second.as_str()), Some("experiments/ball.yaml"))
+    );
     let stages = entry["stages"].as_array().unwrap();
     let kinds: Vec<&str> = stages.iter().map(|s| s["kind"].as_str().unwrap()).collect();
-    assert_eq!(kinds.iter().filter(|k| **k == "render").count(), 4, "the photograph's and three sweep points': {kinds:?}");
+    assert_eq!(
+        kinds.iter().filter(|k| **k == "render").count(),
+        4,
+        "the photograph's and three sweep points': {kinds:?}"
+    );
     assert!(kinds.contains(&"compare") && kinds.contains(&"report") && stages.iter().all(|s| s["key"].as_str().unwrap().len() == 64));
     let camera = std::fs::read(repo.join(CAMERA)).unwrap();
     assert_eq!(entry["inputs"][CAMERA].as_str(), Some(blake3::hash(&camera).to_hex().as_str()));
@@ -169,10 +203,23 @@ fn two_commits_are_listed_shown_and_diffed_and_an_unchanged_one_adds_no_objects(
     assert!((mse["difference"].as_f64().unwrap() - (b - a)).abs() <= 1e-12 * b);
     assert!(metric(d, "wall_seconds")["beyond_noise"].is_null(), "{d}");
     let changed: Vec<&str> = d["stages"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
-    assert_eq!(changed, ["ball[exponent=10]/compare", "ball[exponent=50]/compare", "ball[exponent=200]/compare", "ball/report"]);
+    assert_eq!(
+        changed,
+        [
+            "ball[exponent=10]/compare",
+            "ball[exponent=50]/compare",
+            "ball[exponent=200]/compare",
+            "ball/report"
+        ]
+    );
     assert_eq!(d["inputs"].as_array().unwrap().len(), 1, "the manifest: {}", d["inputs"]);
     let text = ok(repo, &["archive", "diff", &first[..7], "HEAD"]);
-    assert!(text.contains("BEYOND NOISE") && text.contains("no uncertainty recorded") && text.contains("stages whose keys differ (their parameters, inputs or code changed): 4"), "{text}");
+    assert!(
+        text.contains("BEYOND NOISE")
+            && text.contains("no uncertainty recorded")
+            && text.contains("stages whose keys differ (their parameters, inputs or code changed): 4"),
+        "{text}"
+    );
     let same = json(&ok(repo, &["archive", "diff", &first, &first, "--json"]));
     assert!(same[0]["metrics"].as_array().unwrap().iter().all(|m| m["beyond_noise"] != true) && same[0]["stages"].as_array().unwrap().is_empty());
 
@@ -180,8 +227,15 @@ fn two_commits_are_listed_shown_and_diffed_and_an_unchanged_one_adds_no_objects(
     let archive = Archive::open(&repo.join("archive"));
     let (objects, index) = (archive.store.count(), std::fs::read(repo.join("archive/index.jsonl")).unwrap());
     let out = photomatch(repo, &["archive", "experiments/ball.yaml"]);
-    assert!(String::from_utf8_lossy(&out.stderr).contains(": 0 new objects (0 bytes)"), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!((archive.store.count(), std::fs::read(repo.join("archive/index.jsonl")).unwrap()), (objects, index));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains(": 0 new objects (0 bytes)"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        (archive.store.count(), std::fs::read(repo.join("archive/index.jsonl")).unwrap()),
+        (objects, index)
+    );
 
     // The history page: both commits in order, a plot per headline metric.
     let page = PathBuf::from(ok(repo, &["archive", "history", "--experiment", "ball"]).trim());
@@ -199,8 +253,14 @@ fn a_dirty_tree_is_refused_then_archived_with_its_diff_recorded() {
     let out = photomatch(repo, &["archive", "experiments/ball.yaml"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("has changes that are not committed (experiments/ball.yaml)") && err.contains("--allow-dirty"), "{err}");
-    assert!(!repo.join("cache").exists() && !repo.join("archive").exists(), "nothing ran, nothing was archived");
+    assert!(
+        err.contains("has changes that are not committed (experiments/ball.yaml)") && err.contains("--allow-dirty"),
+        "{err}"
+    );
+    assert!(
+        !repo.join("cache").exists() && !repo.join("archive").exists(),
+        "nothing ran, nothing was archived"
+    );
     let out = photomatch(repo, &["run", "--archive", "experiments/ball.yaml"]);
     assert_eq!(out.status.code(), Some(1), "run --archive refuses too");
 
@@ -208,8 +268,17 @@ fn a_dirty_tree_is_refused_then_archived_with_its_diff_recorded() {
     let entry = &json(&ok(repo, &["archive", "show", "HEAD", "--json"]))[0];
     assert_eq!(entry["commit"]["hash"].as_str(), Some(first.as_str()));
     assert_eq!(entry["dirty"]["files"], serde_json::json!(["experiments/ball.yaml"]));
-    let diff = Command::new("git").current_dir(repo).args(["diff", "HEAD", "--binary"]).output().unwrap().stdout;
-    assert_eq!(entry["dirty"]["diff"].as_str(), Some(blake3::hash(&diff).to_hex().as_str()), "the hash of the diff");
+    let diff = Command::new("git")
+        .current_dir(repo)
+        .args(["diff", "HEAD", "--binary"])
+        .output()
+        .unwrap()
+        .stdout;
+    assert_eq!(
+        entry["dirty"]["diff"].as_str(),
+        Some(blake3::hash(&diff).to_hex().as_str()),
+        "the hash of the diff"
+    );
     assert!(ok(repo, &["archive", "list"]).contains("ball (dirty)"));
 
     // The commit's own results do not replace the dirty tree's, nor the other way round.
@@ -217,7 +286,10 @@ fn a_dirty_tree_is_refused_then_archived_with_its_diff_recorded() {
     ok(repo, &["archive", "experiments/ball.yaml"]);
     let list = json(&ok(repo, &["archive", "list", "--json"]));
     assert_eq!(list.as_array().unwrap().len(), 2);
-    assert!(json(&ok(repo, &["archive", "show", "HEAD", "--json"]))[0]["dirty"].is_null(), "show prefers the commit's own results");
+    assert!(
+        json(&ok(repo, &["archive", "show", "HEAD", "--json"]))[0]["dirty"].is_null(),
+        "show prefers the commit's own results"
+    );
 
     // A manifest outside any repository is refused with a clear message.
     let outside = tempfile::tempdir().unwrap();
@@ -233,7 +305,10 @@ fn a_rerun_reproduces_bit_for_bit_and_reports_an_output_that_differs_under_the_s
     // A shallow clone at a detached head: the rerun's worktree is a second checkout of it.
     let clones = tempfile::tempdir().unwrap();
     let clone = clones.path().join("shallow");
-    git(clones.path(), &["clone", "--quiet", "--depth", "1", &format!("file://{}", dir.path().display()), "shallow"]);
+    git(
+        clones.path(),
+        &["clone", "--quiet", "--depth", "1", &format!("file://{}", dir.path().display()), "shallow"],
+    );
     git(&clone, &["checkout", "--quiet", "--detach", &first]);
     assert_eq!(git(&clone, &["rev-parse", "--is-shallow-repository"]), "true");
     ok(&clone, &["archive", "experiments/ball.yaml"]);
@@ -242,10 +317,21 @@ fn a_rerun_reproduces_bit_for_bit_and_reports_an_output_that_differs_under_the_s
     assert_eq!(rerun["reproduced"], true, "{rerun}");
     let stages = rerun["reruns"][0]["stages"].as_array().unwrap();
     assert_eq!(stages.len(), 10);
-    assert!(stages.iter().all(|s| s["archived"] == s["rerun"]), "every key matches in a checkout elsewhere: {rerun}");
+    assert!(
+        stages.iter().all(|s| s["archived"] == s["rerun"]),
+        "every key matches in a checkout elsewhere: {rerun}"
+    );
     assert_eq!(stages.iter().filter(|s| s["verdict"] == "reproduced").count(), 9, "{rerun}");
-    assert_eq!(stages.iter().find(|s| s["label"] == "ball/report").unwrap()["verdict"], "key_reproduced", "the report holds measured times");
-    assert_eq!(git(&clone, &["worktree", "list", "--porcelain"]).matches("worktree ").count(), 1, "the temporary worktree is removed");
+    assert_eq!(
+        stages.iter().find(|s| s["label"] == "ball/report").unwrap()["verdict"],
+        "key_reproduced",
+        "the report holds measured times"
+    );
+    assert_eq!(
+        git(&clone, &["worktree", "list", "--porcelain"]).matches("worktree ").count(),
+        1,
+        "the temporary worktree is removed"
+    );
 
     // Planted: the archive says one render wrote other bytes than the rerun's with the
     // same key, as a nondeterministic stage would. The entry is rewritten with that render's
@@ -257,15 +343,27 @@ fn a_rerun_reproduces_bit_for_bit_and_reports_an_output_that_differs_under_the_s
     let exr = render.outputs.get_mut("render.exr").unwrap();
     *exr = Hash::of(b"the bytes of another run");
     let mut stored = Default::default();
-    let planted = photomatch::archive::Line { entry: archive.store.put(&serde_json::to_vec(&entry).unwrap(), &mut stored).unwrap(), ..line };
+    let planted = photomatch::archive::Line {
+        entry: archive.store.put(&serde_json::to_vec(&entry).unwrap(), &mut stored).unwrap(),
+        ..line
+    };
     assert!(archive.index.append(&planted).unwrap());
 
     let out = photomatch(&clone, &["archive", "rerun", &first, "--experiment", "ball"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{text}");
-    assert!(text.contains("ball[exponent=50]/render  REPRODUCIBILITY FAILURE: same key, different output (render.exr)"), "{text}");
-    assert!(text.contains("not reproduced: 1 reproducibility failures") && text.contains("ball[exponent=10]/render  reproduced"), "{text}");
-    assert!(text.contains("rerun with") && text.contains(env!("CARGO_BIN_EXE_photomatch")), "names the binary: {text}");
+    assert!(
+        text.contains("ball[exponent=50]/render  REPRODUCIBILITY FAILURE: same key, different output (render.exr)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("not reproduced: 1 reproducibility failures") && text.contains("ball[exponent=10]/render  reproduced"),
+        "{text}"
+    );
+    assert!(
+        text.contains("rerun with") && text.contains(env!("CARGO_BIN_EXE_photomatch")),
+        "names the binary: {text}"
+    );
 }
 
 #[test]
@@ -276,12 +374,7 @@ fn killing_an_archive_mid_write_leaves_the_index_readable_and_the_entry_absent()
     let mut interrupted = 0;
     for attempt in 0..5 {
         let at = format!("crashed{attempt}");
-        let mut child = Command::new(env!("CARGO_BIN_EXE_photomatch"))
-            .current_dir(repo)
-            .env_remove("RUST_LOG")
-            .args(["-q", "archive", "--dir", &at, "experiments/ball.yaml"])
-            .spawn()
-            .unwrap();
+        let mut child = command(repo).args(["-q", "archive", "--dir", &at, "experiments/ball.yaml"]).spawn().unwrap();
         // Killed (SIGKILL) as soon as the first object directory appears: mid-archive.
         let finished = loop {
             if let Some(status) = child.try_wait().unwrap() {

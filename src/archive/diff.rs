@@ -78,7 +78,14 @@ pub fn diff(a: &Entry, b: &Entry) -> Diff {
         })
         .collect();
     let (stages, inputs) = (changed(keys(a), keys(b)), changed(files(a), files(b)));
-    Diff { experiment: b.experiment.clone(), a: a.commit.clone(), b: b.commit.clone(), metrics, stages, inputs }
+    Diff {
+        experiment: b.experiment.clone(),
+        a: a.commit.clone(),
+        b: b.commit.clone(),
+        metrics,
+        stages,
+        inputs,
+    }
 }
 
 /// Each stage's label and key.
@@ -98,7 +105,11 @@ fn changed(a: Vec<(&str, Hash)>, b: Vec<(&str, Hash)>) -> Vec<Changed> {
     a.iter()
         .chain(&b)
         .filter(|(n, _)| seen.insert(*n))
-        .map(|(n, _)| Changed { name: n.to_string(), a: in_a.get(n).copied(), b: in_b.get(n).copied() })
+        .map(|(n, _)| Changed {
+            name: n.to_string(),
+            a: in_a.get(n).copied(),
+            b: in_b.get(n).copied(),
+        })
         .filter(|c| c.a != c.b)
         .collect()
 }
@@ -110,21 +121,44 @@ mod tests {
     use crate::report::provenance::Machine;
 
     fn entry(commit: &str, render_key: &[u8], relative_mse: f64) -> Entry {
-        let stage = |label: &str, key: &[u8]| Stage { label: label.into(), kind: "render".into(), key: Hash::of(key), seconds: 1.0, reproducible: true, outputs: Default::default() };
+        let stage = |label: &str, key: &[u8]| Stage {
+            label: label.into(),
+            kind: "render".into(),
+            key: Hash::of(key),
+            seconds: 1.0,
+            reproducible: true,
+            outputs: Default::default(),
+        };
         Entry {
             scheme: 1,
             experiment: "e".into(),
-            commit: Commit { hash: commit.into(), date: "d".into(), subject: "s".into() },
+            commit: Commit {
+                hash: commit.into(),
+                date: "d".into(),
+                subject: "s".into(),
+            },
             dirty: None,
-            manifest: Manifest { path: "e.yaml".into(), object: Hash::of(b"m"), parsed: String::new() },
+            manifest: Manifest {
+                path: "e.yaml".into(),
+                object: Hash::of(b"m"),
+                parsed: String::new(),
+            },
             tool: Tool::this(),
             machine: Machine::this(),
             inputs: [("data/a.csv".to_string(), Hash::of(render_key))].into(),
             stages: vec![stage("e/photo", b"p"), stage("e/render", render_key)],
             report: Default::default(),
             metrics: vec![
-                Metric { name: "relative_mse".into(), value: relative_mse, uncertainty: Some(0.01) },
-                Metric { name: "wall_seconds".into(), value: 2.0, uncertainty: None },
+                Metric {
+                    name: "relative_mse".into(),
+                    value: relative_mse,
+                    uncertainty: Some(0.01),
+                },
+                Metric {
+                    name: "wall_seconds".into(),
+                    value: 2.0,
+                    uncertainty: None,
+                },
             ],
             sweep: serde_json::Value::Null,
         }
@@ -134,7 +168,11 @@ mod tests {
     fn changed_keys_and_metrics_beyond_noise_are_flagged() {
         let (a, b) = (entry("a", b"r1", 0.50), entry("b", b"r2", 0.60));
         let d = diff(&a, &b);
-        assert_eq!(d.stages.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["e/render"], "the photo's key is the same");
+        assert_eq!(
+            d.stages.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
+            ["e/render"],
+            "the photo's key is the same"
+        );
         assert_eq!(d.inputs.len(), 1);
         let mse = &d.metrics[0];
         assert!((mse.difference.unwrap() - 0.1).abs() < 1e-12 && (mse.sigma.unwrap() - 0.01 * 2f64.sqrt()).abs() < 1e-12);

@@ -67,7 +67,11 @@ impl Repo {
     /// saying what to do, when there is none.
     pub fn containing(path: &Path) -> anyhow::Result<Repo> {
         let absolute = std::path::absolute(path).with_context(|| format!("resolving {}", path.display()))?;
-        let dir = if absolute.is_dir() { absolute.clone() } else { absolute.parent().map(Path::to_path_buf).unwrap_or_default() };
+        let dir = if absolute.is_dir() {
+            absolute.clone()
+        } else {
+            absolute.parent().map(Path::to_path_buf).unwrap_or_default()
+        };
         let root = git_line(&dir, &["rev-parse", "--show-toplevel"]).map_err(|_| {
             anyhow::anyhow!(
                 "{} is not inside a git repository: an archive entry names the commit that holds the manifest and its data (`git init`, commit them, then archive)",
@@ -85,13 +89,26 @@ impl Repo {
     /// The full hash of `rev` (a full or short hash, a branch, `HEAD~2`), which must name a
     /// commit of this repository.
     pub fn resolve(&self, rev: &str) -> anyhow::Result<String> {
-        git_line(&self.root, &["rev-parse", "--verify", "--quiet", "--end-of-options", &format!("{rev}^{{commit}}")])
-            .map_err(|_| anyhow::anyhow!("{rev:?} names no commit of the repository at {} (give a commit hash, or a unique prefix of one)", self.root.display()))
+        git_line(
+            &self.root,
+            &["rev-parse", "--verify", "--quiet", "--end-of-options", &format!("{rev}^{{commit}}")],
+        )
+        .map_err(|_| {
+            anyhow::anyhow!(
+                "{rev:?} names no commit of the repository at {} (give a commit hash, or a unique prefix of one)",
+                self.root.display()
+            )
+        })
     }
 
     /// HEAD's commit (detached or on a branch); refused in a repository without commits.
     pub fn head(&self) -> anyhow::Result<Commit> {
-        let hash = self.resolve("HEAD").map_err(|_| anyhow::anyhow!("the repository at {} has no commit yet: commit the manifest and its data first", self.root.display()))?;
+        let hash = self.resolve("HEAD").map_err(|_| {
+            anyhow::anyhow!(
+                "the repository at {} has no commit yet: commit the manifest and its data first",
+                self.root.display()
+            )
+        })?;
         self.commit(&hash)
     }
 
@@ -100,7 +117,11 @@ impl Repo {
         let text = String::from_utf8_lossy(&git(&self.root, &["show", "-s", "--format=%H%x00%cI%x00%s", hash, "--"])?).into_owned();
         let mut fields = text.trim_end_matches('\n').splitn(3, '\0');
         let mut next = || fields.next().map(str::to_string).with_context(|| format!("git show of {hash} gave {text:?}"));
-        Ok(Commit { hash: next()?, date: next()?, subject: next()? })
+        Ok(Commit {
+            hash: next()?,
+            date: next()?,
+            subject: next()?,
+        })
     }
 
     /// How the work tree differs from HEAD (`None`: it does not), counting also the files of
@@ -123,14 +144,21 @@ impl Repo {
             let mut args = vec!["ls-files", "-z", "--full-name", "--"];
             args.extend(inside.iter().map(String::as_str));
             let tracked = git(&self.root, &args)?;
-            let tracked: BTreeSet<String> = tracked.split(|&b| b == 0).filter(|e| !e.is_empty()).map(|e| String::from_utf8_lossy(e).into_owned()).collect();
+            let tracked: BTreeSet<String> = tracked
+                .split(|&b| b == 0)
+                .filter(|e| !e.is_empty())
+                .map(|e| String::from_utf8_lossy(e).into_owned())
+                .collect();
             files.extend(inside.into_iter().filter(|f| !tracked.contains(f)));
         }
         if files.is_empty() {
             return Ok(None);
         }
         let diff = Hash::of(&git(&self.root, &["diff", "HEAD", "--binary"])?);
-        Ok(Some(Dirty { diff, files: files.into_iter().collect() }))
+        Ok(Some(Dirty {
+            diff,
+            files: files.into_iter().collect(),
+        }))
     }
 
     /// `path` relative to the top level, with `/` separators, when it is inside the work
@@ -147,7 +175,10 @@ impl Repo {
     pub fn worktree(&self, commit: &str, dir: &Path) -> anyhow::Result<Worktree> {
         let path = dir.to_str().with_context(|| format!("{} is not UTF-8", dir.display()))?;
         git(&self.root, &["worktree", "add", "--quiet", "--detach", path, commit])?;
-        Ok(Worktree { repo: self.clone(), dir: dir.to_path_buf() })
+        Ok(Worktree {
+            repo: self.clone(),
+            dir: dir.to_path_buf(),
+        })
     }
 }
 
@@ -175,11 +206,11 @@ impl Drop for Worktree {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
 
     /// Runs git in `dir` with a fixed identity, panicking on failure.
-    pub(crate) fn run(dir: &Path, args: &[&str]) {
+    fn run(dir: &Path, args: &[&str]) {
         let out = Command::new("git")
             .arg("-C")
             .arg(dir)

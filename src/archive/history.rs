@@ -65,11 +65,24 @@ pub fn page(lines: &[Line]) -> anyhow::Result<String> {
                 date: l.commit.date.clone(),
                 subject: l.commit.subject.clone(),
                 dirty: l.dirty.is_some(),
-                cells: metrics.iter().map(|n| l.metrics.iter().find(|m| &m.name == n).map_or_else(String::new, |m| crate::report::format::number(m.value))).collect(),
+                cells: metrics
+                    .iter()
+                    .map(|n| {
+                        l.metrics
+                            .iter()
+                            .find(|m| &m.name == n)
+                            .map_or_else(String::new, |m| crate::report::format::number(m.value))
+                    })
+                    .collect(),
             })
             .collect();
         let plots = metrics.iter().map(|n| plot(name, n, &entries)).collect::<anyhow::Result<_>>()?;
-        experiments.push(Experiment { name: name.to_string(), metrics, rows, plots });
+        experiments.push(Experiment {
+            name: name.to_string(),
+            metrics,
+            rows,
+            plots,
+        });
     }
     let mut env = minijinja::Environment::new();
     env.add_template("history.html", TEMPLATE)?;
@@ -78,14 +91,36 @@ pub fn page(lines: &[Line]) -> anyhow::Result<String> {
 
 /// Metric `metric` of `entries` against their number in commit order, SVG.
 fn plot(experiment: &str, metric: &str, entries: &[&Line]) -> anyhow::Result<String> {
-    let mut p = Plot::new(&format!("{experiment}: {metric}"), Axis::linear("commit (in commit order)", None), Axis::linear(metric, None));
-    let values: Vec<(f64, f64, Option<f64>)> =
-        entries.iter().enumerate().filter_map(|(i, l)| l.metrics.iter().find(|m| m.name == metric).map(|m| ((i + 1) as f64, m.value, m.uncertainty))).collect();
-    p.series.push(Series { name: metric.to_string(), colour: Colour::BLUE, mark: Mark::Line, points: values.iter().map(|v| (v.0, v.1)).collect() });
-    p.series.push(Series { name: String::new(), colour: Colour::BLUE, mark: Mark::Dots, points: values.iter().map(|v| (v.0, v.1)).collect() });
+    let mut p = Plot::new(
+        &format!("{experiment}: {metric}"),
+        Axis::linear("commit (in commit order)", None),
+        Axis::linear(metric, None),
+    );
+    let values: Vec<(f64, f64, Option<f64>)> = entries
+        .iter()
+        .enumerate()
+        .filter_map(|(i, l)| l.metrics.iter().find(|m| m.name == metric).map(|m| ((i + 1) as f64, m.value, m.uncertainty)))
+        .collect();
+    p.series.push(Series {
+        name: metric.to_string(),
+        colour: Colour::BLUE,
+        mark: Mark::Line,
+        points: values.iter().map(|v| (v.0, v.1)).collect(),
+    });
+    p.series.push(Series {
+        name: String::new(),
+        colour: Colour::BLUE,
+        mark: Mark::Dots,
+        points: values.iter().map(|v| (v.0, v.1)).collect(),
+    });
     let sigma: Vec<(f64, f64)> = values.iter().filter_map(|v| v.2.map(|s| [(v.0, v.1 - s), (v.0, v.1 + s)])).flatten().collect();
     if !sigma.is_empty() {
-        p.series.push(Series { name: "± σ (Monte Carlo)".into(), colour: Colour::GREY, mark: Mark::Crosses, points: sigma });
+        p.series.push(Series {
+            name: "± σ (Monte Carlo)".into(),
+            colour: Colour::GREY,
+            mark: Mark::Crosses,
+            points: sigma,
+        });
     }
     p.to_svg()
 }
@@ -101,13 +136,31 @@ mod tests {
     fn the_page_lists_commits_in_date_order_with_a_plot_per_metric() {
         let line = |hash: &str, date: &str, mse: f64| Line {
             experiment: "e".into(),
-            commit: Commit { hash: hash.into(), date: date.into(), subject: format!("commit {hash} <&>") },
+            commit: Commit {
+                hash: hash.into(),
+                date: date.into(),
+                subject: format!("commit {hash} <&>"),
+            },
             dirty: None,
             entry: Hash::of(hash.as_bytes()),
-            metrics: vec![Metric { name: "relative_mse".into(), value: mse, uncertainty: Some(0.01) }, Metric { name: "wall_seconds".into(), value: 3.0, uncertainty: None }],
+            metrics: vec![
+                Metric {
+                    name: "relative_mse".into(),
+                    value: mse,
+                    uncertainty: Some(0.01),
+                },
+                Metric {
+                    name: "wall_seconds".into(),
+                    value: 3.0,
+                    uncertainty: None,
+                },
+            ],
         };
         let lines = [line("bbbb", "2026-12-15T10:00:00+00:00", 0.4), line("aaaa", "2026-12-14T10:00:00+00:00", 0.5)];
-        assert_eq!(in_commit_order(&lines).iter().map(|l| l.commit.hash.as_str()).collect::<Vec<_>>(), ["aaaa", "bbbb"]);
+        assert_eq!(
+            in_commit_order(&lines).iter().map(|l| l.commit.hash.as_str()).collect::<Vec<_>>(),
+            ["aaaa", "bbbb"]
+        );
         let html = page(&lines).unwrap();
         assert!(html.find("aaaa").unwrap() < html.find("bbbb").unwrap());
         assert!(html.contains("commit aaaa &lt;&amp;&gt;"), "subjects are escaped");

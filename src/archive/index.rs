@@ -60,13 +60,20 @@ impl Index {
         }
         let dir = self.path.parent().expect("the index is in the archive directory");
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let mut file = std::fs::OpenOptions::new().read(true).append(true).create(true).open(&self.path).with_context(|| format!("opening {}", self.path.display()))?;
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .append(true)
+            .create(true)
+            .open(&self.path)
+            .with_context(|| format!("opening {}", self.path.display()))?;
         let mut text = serde_json::to_string(line)?;
         text.push('\n');
         if !ends_a_line(&mut file)? {
             text.insert(0, '\n');
         }
-        file.write_all(text.as_bytes()).and_then(|()| file.sync_all()).with_context(|| format!("appending to {}", self.path.display()))?;
+        file.write_all(text.as_bytes())
+            .and_then(|()| file.sync_all())
+            .with_context(|| format!("appending to {}", self.path.display()))?;
         Ok(true)
     }
 
@@ -81,7 +88,11 @@ impl Index {
         for (n, l) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
             match serde_json::from_str(l) {
                 Ok(line) => lines.push(line),
-                Err(e) => tracing::warn!("{}:{}: skipped a line that is not an entry ({e}); an archive interrupted mid-write leaves one", self.path.display(), n + 1),
+                Err(e) => tracing::warn!(
+                    "{}:{}: skipped a line that is not an entry ({e}); an archive interrupted mid-write leaves one",
+                    self.path.display(),
+                    n + 1
+                ),
             }
         }
         Ok(lines)
@@ -126,10 +137,18 @@ mod tests {
     fn line(experiment: &str, commit: &str, entry: &[u8]) -> Line {
         Line {
             experiment: experiment.into(),
-            commit: Commit { hash: commit.into(), date: "2026-12-15T09:00:00+00:00".into(), subject: "s".into() },
+            commit: Commit {
+                hash: commit.into(),
+                date: "2026-12-15T09:00:00+00:00".into(),
+                subject: "s".into(),
+            },
             dirty: None,
             entry: Hash::of(entry),
-            metrics: vec![Metric { name: "wall_seconds".into(), value: 1.0, uncertainty: None }],
+            metrics: vec![Metric {
+                name: "wall_seconds".into(),
+                value: 1.0,
+                uncertainty: None,
+            }],
         }
     }
 
@@ -149,8 +168,15 @@ mod tests {
         assert!(index.append(&line("e", "b", b"3")).unwrap());
         assert!(index.append(&line("e", "a", b"4")).unwrap());
         assert_eq!(index.read().unwrap().len(), 3);
-        assert_eq!(index.current().unwrap(), [line("e", "a", b"4"), line("e", "b", b"3")], "the later line of a commit is its entry");
-        let dirty = Line { dirty: Some(Hash::of(b"diff")), ..line("e", "a", b"5") };
+        assert_eq!(
+            index.current().unwrap(),
+            [line("e", "a", b"4"), line("e", "b", b"3")],
+            "the later line of a commit is its entry"
+        );
+        let dirty = Line {
+            dirty: Some(Hash::of(b"diff")),
+            ..line("e", "a", b"5")
+        };
         assert!(index.append(&dirty).unwrap());
         assert_eq!(index.current().unwrap().len(), 3, "a dirty tree's entry does not replace the commit's own");
     }

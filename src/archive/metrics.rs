@@ -51,26 +51,49 @@ pub fn headline(summary: &Value, comparison: Option<&Value>, wall_seconds: f64) 
     let mut out = Vec::new();
     let fit = &summary["fit"];
     if let (Some(best), Some(low), Some(high)) = (fit["best"].as_f64(), fit["uncertainty"]["low"].as_f64(), fit["uncertainty"]["high"].as_f64()) {
-        out.push(Metric { name: "fit.best".into(), value: best, uncertainty: Some((high - low) / 2.0) });
+        out.push(Metric {
+            name: "fit.best".into(),
+            value: best,
+            uncertainty: Some((high - low) / 2.0),
+        });
     }
     let verdict = &summary["metrics"];
     let patches: Vec<(f64, Option<f64>)> = comparison["chart"]["patches"]
         .as_array()
-        .map(|p| p.iter().filter_map(|p| Some((p["delta_e2000"].as_f64()?, p["noise"]["std_dev"].as_f64()))).collect())
+        .map(|p| {
+            p.iter()
+                .filter_map(|p| Some((p["delta_e2000"].as_f64()?, p["noise"]["std_dev"].as_f64())))
+                .collect()
+        })
         .unwrap_or_default();
     let floors: Option<Vec<f64>> = patches.iter().map(|p| p.1).collect();
-    let mean_sigma = floors.filter(|f| !f.is_empty()).map(|f| f.iter().map(|s| s * s).sum::<f64>().sqrt() / f.len() as f64);
+    let mean_sigma = floors
+        .filter(|f| !f.is_empty())
+        .map(|f| f.iter().map(|s| s * s).sum::<f64>().sqrt() / f.len() as f64);
     let max_sigma = patches.iter().max_by(|a, b| a.0.total_cmp(&b.0)).and_then(|p| p.1);
     let image_sigma = comparison["camera"]["regions"]
         .as_array()
         .and_then(|r| r.iter().find(|r| r["region"] == crate::manifest::compare::WHOLE))
         .and_then(|r| r["metrics"].as_array()?.iter().find(|m| m["name"] == "relative_mse")?["noise"]["std_dev"].as_f64());
-    for (name, uncertainty) in [("relative_mse", image_sigma), ("mean_delta_e2000", mean_sigma), ("max_delta_e2000", max_sigma), ("z_beyond_fraction", None)] {
+    for (name, uncertainty) in [
+        ("relative_mse", image_sigma),
+        ("mean_delta_e2000", mean_sigma),
+        ("max_delta_e2000", max_sigma),
+        ("z_beyond_fraction", None),
+    ] {
         if let Some(value) = verdict[name].as_f64() {
-            out.push(Metric { name: name.into(), value, uncertainty });
+            out.push(Metric {
+                name: name.into(),
+                value,
+                uncertainty,
+            });
         }
     }
-    out.push(Metric { name: "wall_seconds".into(), value: wall_seconds, uncertainty: None });
+    out.push(Metric {
+        name: "wall_seconds".into(),
+        value: wall_seconds,
+        uncertainty: None,
+    });
     out
 }
 
@@ -96,7 +119,13 @@ mod tests {
         assert_eq!(get("max_delta_e2000").uncertainty, Some(0.4));
         assert_eq!((get("z_beyond_fraction").uncertainty, get("wall_seconds").value), (None, 12.0));
 
-        let (a, b) = (get("relative_mse").clone(), Metric { value: 0.5 + 3.0 * 0.02 * 2f64.sqrt() * 1.01, ..get("relative_mse").clone() });
+        let (a, b) = (
+            get("relative_mse").clone(),
+            Metric {
+                value: 0.5 + 3.0 * 0.02 * 2f64.sqrt() * 1.01,
+                ..get("relative_mse").clone()
+            },
+        );
         assert_eq!(Metric::beyond(&a, &b), Some(true));
         assert_eq!(Metric::beyond(&a, &Metric { value: 0.55, ..a.clone() }), Some(false));
         assert_eq!(Metric::beyond(get("wall_seconds"), get("wall_seconds")), None);

@@ -44,7 +44,11 @@ pub struct Archive {
 impl Archive {
     /// The archive at `dir` (created by the first entry archived).
     pub fn open(dir: &Path) -> Archive {
-        Archive { dir: dir.to_path_buf(), store: Store::new(dir), index: Index::new(dir) }
+        Archive {
+            dir: dir.to_path_buf(),
+            store: Store::new(dir),
+            index: Index::new(dir),
+        }
     }
 
     /// Its directory.
@@ -63,7 +67,12 @@ impl Archive {
     /// latest of those; an error, saying what to do, when there is none.
     pub fn at(&self, commit: &str, experiment: Option<&str>) -> anyhow::Result<Vec<Line>> {
         let mut lines: Vec<Line> = Vec::new();
-        for l in self.index.current()?.into_iter().filter(|l| l.commit.hash == commit && experiment.is_none_or(|e| l.experiment == e)) {
+        for l in self
+            .index
+            .current()?
+            .into_iter()
+            .filter(|l| l.commit.hash == commit && experiment.is_none_or(|e| l.experiment == e))
+        {
             match lines.iter_mut().find(|m| m.experiment == l.experiment) {
                 Some(m) if m.dirty.is_some() => *m = l,
                 Some(_) => {}
@@ -72,7 +81,10 @@ impl Archive {
         }
         if lines.is_empty() {
             let of = experiment.map_or_else(String::new, |e| format!(" of experiment {e}"));
-            bail!("{} has no entry{of} at commit {commit}; `photomatch archive list` shows what it has", self.dir.display());
+            bail!(
+                "{} has no entry{of} at commit {commit}; `photomatch archive list` shows what it has",
+                self.dir.display()
+            );
         }
         Ok(lines)
     }
@@ -85,12 +97,25 @@ impl Archive {
         if let Ok(hash) = by_git {
             return Ok(hash);
         }
-        let mut hashes: Vec<String> = self.index.current()?.into_iter().map(|l| l.commit.hash).filter(|h| h.starts_with(&rev.to_lowercase())).collect();
+        let mut hashes: Vec<String> = self
+            .index
+            .current()?
+            .into_iter()
+            .map(|l| l.commit.hash)
+            .filter(|h| h.starts_with(&rev.to_lowercase()))
+            .collect();
         hashes.dedup();
         match hashes.as_slice() {
             [one] => Ok(one.clone()),
-            [] => bail!("{rev:?} is not a commit of the repository here, nor the start of an archived commit's hash in {}", self.dir.display()),
-            many => bail!("{rev:?} is the start of {} archived commits' hashes ({}); give more digits", many.len(), many.join(", ")),
+            [] => bail!(
+                "{rev:?} is not a commit of the repository here, nor the start of an archived commit's hash in {}",
+                self.dir.display()
+            ),
+            many => bail!(
+                "{rev:?} is the start of {} archived commits' hashes ({}); give more digits",
+                many.len(),
+                many.join(", ")
+            ),
         }
     }
 }

@@ -44,8 +44,15 @@ impl Source {
                 d.files.join(", ")
             );
         }
-        let path = repo.relative(manifest).with_context(|| format!("{} is not inside {}", manifest.display(), repo.root().display()))?;
-        Ok(Source { repo, commit, dirty, manifest: path })
+        let path = repo
+            .relative(manifest)
+            .with_context(|| format!("{} is not inside {}", manifest.display(), repo.root().display()))?;
+        Ok(Source {
+            repo,
+            commit,
+            dirty,
+            manifest: path,
+        })
     }
 }
 
@@ -73,20 +80,31 @@ pub fn record(archive: &Archive, source: &Source, run: &Finished, cache: &Cache)
             archive.store.put_file(&cache.object_path(object), object, &mut stored)?;
         }
     }
-    let report = run.stages.iter().find(|s| s.label == run.report).with_context(|| format!("the report stage {} did not finish", run.report))?;
+    let report = run
+        .stages
+        .iter()
+        .find(|s| s.label == run.report)
+        .with_context(|| format!("the report stage {} did not finish", run.report))?;
     let json = |outputs: &BTreeMap<String, Hash>, name: &str| -> anyhow::Result<Option<serde_json::Value>> {
         let Some(h) = outputs.get(name) else { return Ok(None) };
         let path = cache.object_path(h);
         let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-        serde_json::from_slice(&bytes).map(Some).with_context(|| format!("{} ({name}) is not JSON", path.display()))
+        serde_json::from_slice(&bytes)
+            .map(Some)
+            .with_context(|| format!("{} ({name}) is not JSON", path.display()))
     };
     let summary = json(&report.outputs, "summary.json")?.with_context(|| format!("the report stage {} wrote no summary.json", run.report))?;
-    let verdict = summary["metrics"]["stage"].as_str().and_then(|label| run.stages.iter().find(|s| s.label == label));
+    let verdict = summary["metrics"]["stage"]
+        .as_str()
+        .and_then(|label| run.stages.iter().find(|s| s.label == label));
     let comparison = verdict.map(|s| json(&s.outputs, "comparison.json")).transpose()?.flatten();
     let text = std::fs::read(&run.manifest).with_context(|| format!("reading {}", run.manifest.display()))?;
     let mut inputs = BTreeMap::new();
     for path in run.reads.iter().filter(|p| p.is_file()) {
-        let name = source.repo.relative(path).unwrap_or_else(|| std::path::absolute(path).unwrap_or_else(|_| path.clone()).display().to_string());
+        let name = source
+            .repo
+            .relative(path)
+            .unwrap_or_else(|| std::path::absolute(path).unwrap_or_else(|_| path.clone()).display().to_string());
         inputs.insert(name, hash_file(path)?);
     }
     let wall: f64 = run.stages.iter().map(|s| s.seconds).sum();
@@ -109,7 +127,13 @@ pub fn record(archive: &Archive, source: &Source, run: &Finished, cache: &Cache)
         sweep: summary["sweep"].clone(),
     };
     let hash = archive.store.put(&serde_json::to_vec_pretty(&entry)?, &mut stored)?;
-    let line = Line { experiment: entry.experiment, commit: entry.commit, dirty: entry.dirty.map(|d| d.diff), entry: hash, metrics: entry.metrics };
+    let line = Line {
+        experiment: entry.experiment,
+        commit: entry.commit,
+        dirty: entry.dirty.map(|d| d.diff),
+        entry: hash,
+        metrics: entry.metrics,
+    };
     archive.index.append(&line)?;
     Ok((line, stored))
 }

@@ -86,7 +86,10 @@ impl Rerun {
 
 /// Reruns `entry` of repository `repo` with the binary `exe`.
 pub fn rerun(repo: &Repo, entry: &Entry, exe: &Path) -> anyhow::Result<Rerun> {
-    let scratch = tempfile::Builder::new().prefix("photomatch-rerun").tempdir().context("creating a temporary directory for the rerun")?;
+    let scratch = tempfile::Builder::new()
+        .prefix("photomatch-rerun")
+        .tempdir()
+        .context("creating a temporary directory for the rerun")?;
     let tree = repo.worktree(&entry.commit.hash, &scratch.path().join("tree"))?;
     let out = Command::new(exe)
         .current_dir(tree.dir())
@@ -100,7 +103,12 @@ pub fn rerun(repo: &Repo, entry: &Entry, exe: &Path) -> anyhow::Result<Rerun> {
         .output()
         .with_context(|| format!("running {}", exe.display()))?;
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|_| {
-        anyhow::anyhow!("rerunning {} at {}: photomatch run failed: {}", entry.manifest.path, entry.commit.hash, String::from_utf8_lossy(&out.stderr).trim())
+        anyhow::anyhow!(
+            "rerunning {} at {}: photomatch run failed: {}",
+            entry.manifest.path,
+            entry.commit.hash,
+            String::from_utf8_lossy(&out.stderr).trim()
+        )
     })?;
     let mut rerun: BTreeMap<String, (Option<Hash>, BTreeMap<String, Hash>)> = BTreeMap::new();
     for s in json["stages"].as_array().into_iter().flatten() {
@@ -116,13 +124,25 @@ pub fn rerun(repo: &Repo, entry: &Entry, exe: &Path) -> anyhow::Result<Rerun> {
         bail!("rerunning {} at {}: photomatch run planned no stage", entry.manifest.path, entry.commit.hash);
     }
     let mut stages: Vec<StageCheck> = entry.stages.iter().map(|s| check(s, rerun.remove(&s.label))).collect();
-    stages.extend(rerun.into_iter().map(|(label, (key, _))| StageCheck { label, archived: None, rerun: key, verdict: Verdict::Missing, differing: BTreeMap::new() }));
+    stages.extend(rerun.into_iter().map(|(label, (key, _))| StageCheck {
+        label,
+        archived: None,
+        rerun: key,
+        verdict: Verdict::Missing,
+        differing: BTreeMap::new(),
+    }));
     drop(tree);
     Ok(Rerun {
         experiment: entry.experiment.clone(),
         commit: entry.commit.clone(),
         binary: format!("{} (photomatch {})", exe.display(), env!("CARGO_PKG_VERSION")),
-        note: entry.dirty.as_ref().map(|d| format!("archived from a dirty tree (diff {}, changed: {}); the rerun has the commit without those changes", d.diff.short(), d.files.join(", "))),
+        note: entry.dirty.as_ref().map(|d| {
+            format!(
+                "archived from a dirty tree (diff {}, changed: {}); the rerun has the commit without those changes",
+                d.diff.short(),
+                d.files.join(", ")
+            )
+        }),
         stages,
     })
 }
@@ -130,7 +150,13 @@ pub fn rerun(repo: &Repo, entry: &Entry, exe: &Path) -> anyhow::Result<Rerun> {
 /// The archived stage `s` against its rerun (key, outputs), if the rerun has it.
 fn check(s: &super::entry::Stage, rerun: Option<(Option<Hash>, BTreeMap<String, Hash>)>) -> StageCheck {
     let Some((key, outputs)) = rerun else {
-        return StageCheck { label: s.label.clone(), archived: Some(s.key), rerun: None, verdict: Verdict::Missing, differing: BTreeMap::new() };
+        return StageCheck {
+            label: s.label.clone(),
+            archived: Some(s.key),
+            rerun: None,
+            verdict: Verdict::Missing,
+            differing: BTreeMap::new(),
+        };
     };
     let mut differing = BTreeMap::new();
     for name in s.outputs.keys().chain(outputs.keys()) {
@@ -148,5 +174,11 @@ fn check(s: &super::entry::Stage, rerun: Option<(Option<Hash>, BTreeMap<String, 
     if verdict == Verdict::KeyReproduced {
         differing.clear();
     }
-    StageCheck { label: s.label.clone(), archived: Some(s.key), rerun: key, verdict, differing }
+    StageCheck {
+        label: s.label.clone(),
+        archived: Some(s.key),
+        rerun: key,
+        verdict,
+        differing,
+    }
 }

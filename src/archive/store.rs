@@ -64,7 +64,10 @@ impl Store {
         }
         let bytes = std::fs::read(src).with_context(|| format!("reading {}", src.display()))?;
         if Hash::of(&bytes) != *expected {
-            bail!("{} does not hash to its name {expected}: the cache is damaged; `photomatch verify --repair` removes it and the next run recomputes it", src.display());
+            bail!(
+                "{} does not hash to its name {expected}: the cache is damaged; `photomatch verify --repair` removes it and the next run recomputes it",
+                src.display()
+            );
         }
         self.put(&bytes, stored).map(drop)
     }
@@ -104,7 +107,10 @@ mod tests {
         assert_eq!((store.get(&h).unwrap(), store.count()), (b"render".to_vec(), 1));
 
         std::fs::write(dir.path().join("bad"), b"other").unwrap();
-        let err = store.put_file(&dir.path().join("bad"), &Hash::of(b"else"), &mut stored).unwrap_err().to_string();
+        let err = store
+            .put_file(&dir.path().join("bad"), &Hash::of(b"else"), &mut stored)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("does not hash to its name"), "{err}");
         std::fs::write(store.path(&h), b"damage").unwrap();
         assert!(store.get(&h).unwrap_err().to_string().contains("damaged"));

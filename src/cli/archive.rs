@@ -125,7 +125,12 @@ pub fn run(cli: &super::Cli, args: &ArchiveArgs) -> anyhow::Result<ExitCode> {
         Some(Action::Diff { a, b, experiment, json }) => diff_commits(&archive, a, b, experiment.as_deref(), *json),
         Some(Action::Rerun { commit, experiment, json }) => rerun_commit(&archive, commit, experiment.as_deref(), *json),
         Some(Action::History { experiment, out }) => {
-            let lines: Vec<Line> = archive.index.current()?.into_iter().filter(|l| experiment.as_ref().is_none_or(|e| &l.experiment == e)).collect();
+            let lines: Vec<Line> = archive
+                .index
+                .current()?
+                .into_iter()
+                .filter(|l| experiment.as_ref().is_none_or(|e| &l.experiment == e))
+                .collect();
             let out = out.clone().unwrap_or_else(|| args.dir.join("history.html"));
             photomatch::cache::atomic::write(&out, history::page(&lines)?.as_bytes())?;
             println!("{}", out.display());
@@ -158,11 +163,28 @@ pub fn archive_run(cli: &super::Cli, files: &[PathBuf], outcomes: &[Outcome], ca
         let source = Source::of(file, &reads, allow_dirty)?;
         let mut stages = Vec::new();
         for node in &planned.nodes {
-            let key = *keys.get(node.label.as_str()).with_context(|| format!("{}: the run has no key for it", node.label))?;
-            let result = cache.record(&key)?.with_context(|| format!("{}: no result in {} to archive", node.label, cache.root().display()))?;
-            stages.push(Stage { label: node.label.clone(), kind: node.stage.kind().to_string(), key, seconds: result.seconds, reproducible: node.stage.reproducible(), outputs: result.outputs });
+            let key = *keys
+                .get(node.label.as_str())
+                .with_context(|| format!("{}: the run has no key for it", node.label))?;
+            let result = cache
+                .record(&key)?
+                .with_context(|| format!("{}: no result in {} to archive", node.label, cache.root().display()))?;
+            stages.push(Stage {
+                label: node.label.clone(),
+                kind: node.stage.kind().to_string(),
+                key,
+                seconds: result.seconds,
+                reproducible: node.stage.reproducible(),
+                outputs: result.outputs,
+            });
         }
-        let finished = Finished { experiment: experiment.name.clone(), manifest: file.clone(), reads, stages, report: planned.nodes[planned.reports[0].0].label.clone() };
+        let finished = Finished {
+            experiment: experiment.name.clone(),
+            manifest: file.clone(),
+            reads,
+            stages,
+            report: planned.nodes[planned.reports[0].0].label.clone(),
+        };
         let (line, stored) = record(&archive, &source, &finished, cache)?;
         if !cli.quiet {
             eprintln!(
@@ -191,7 +213,12 @@ fn metrics_text(line: &Line) -> String {
     line.metrics
         .iter()
         .map(|m| match m.uncertainty {
-            Some(s) => format!("{}={}±{}", m.name, photomatch::report::format::number(m.value), photomatch::report::format::number(s)),
+            Some(s) => format!(
+                "{}={}±{}",
+                m.name,
+                photomatch::report::format::number(m.value),
+                photomatch::report::format::number(s)
+            ),
             None => format!("{}={}", m.name, photomatch::report::format::number(m.value)),
         })
         .collect::<Vec<_>>()
@@ -199,16 +226,33 @@ fn metrics_text(line: &Line) -> String {
 }
 
 fn list(archive: &Archive, experiment: Option<&str>, json: bool) -> anyhow::Result<ExitCode> {
-    let lines: Vec<Line> = archive.index.current()?.into_iter().filter(|l| experiment.is_none_or(|e| l.experiment == e)).collect();
+    let lines: Vec<Line> = archive
+        .index
+        .current()?
+        .into_iter()
+        .filter(|l| experiment.is_none_or(|e| l.experiment == e))
+        .collect();
     if json {
         println!("{}", serde_json::to_string_pretty(&lines)?);
         return Ok(ExitCode::SUCCESS);
     }
     for l in &lines {
-        println!("{}  {}  {}{}  {}  {}", short(&l.commit.hash), l.commit.date, l.experiment, if l.dirty.is_some() { " (dirty)" } else { "" }, l.commit.subject, metrics_text(l));
+        println!(
+            "{}  {}  {}{}  {}  {}",
+            short(&l.commit.hash),
+            l.commit.date,
+            l.experiment,
+            if l.dirty.is_some() { " (dirty)" } else { "" },
+            l.commit.subject,
+            metrics_text(l)
+        );
     }
     if lines.is_empty() {
-        eprintln!("{} has no entries{}; `photomatch archive FILE` archives one", archive.dir().display(), experiment.map_or_else(String::new, |e| format!(" of {e}")));
+        eprintln!(
+            "{} has no entries{}; `photomatch archive FILE` archives one",
+            archive.dir().display(),
+            experiment.map_or_else(String::new, |e| format!(" of {e}"))
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -232,19 +276,35 @@ fn show(archive: &Archive, commit: &str, experiment: Option<&str>, json: bool) -
             out += &format!("  dirty: diff {} changes {}\n", d.diff.short(), d.files.join(", "));
         }
         out += &format!("  manifest: {} (object {})\n", e.manifest.path, e.manifest.object.short());
-        out += &format!("  tool: {} built from {}, {}\n", e.tool.version, e.tool.commit.as_deref().unwrap_or("an unknown commit"), e.tool.toolchain.as_deref().unwrap_or("unknown toolchain"));
-        out += &format!("  machine: {} cores, {}, {}\n", e.machine.cores, e.machine.cpu.as_deref().unwrap_or("unknown CPU"), e.machine.os);
+        out += &format!(
+            "  tool: {} built from {}, {}\n",
+            e.tool.version,
+            e.tool.commit.as_deref().unwrap_or("an unknown commit"),
+            e.tool.toolchain.as_deref().unwrap_or("unknown toolchain")
+        );
+        out += &format!(
+            "  machine: {} cores, {}, {}\n",
+            e.machine.cores,
+            e.machine.cpu.as_deref().unwrap_or("unknown CPU"),
+            e.machine.os
+        );
         out += &format!("  inputs: {} files\n", e.inputs.len());
         for (path, h) in &e.inputs {
             out += &format!("    {}  {path}\n", h.short());
         }
-        out += &format!("  stages: {} ({} s of wall time)\n", e.stages.len(), photomatch::report::format::number(e.wall_seconds()));
+        out += &format!(
+            "  stages: {} ({} s of wall time)\n",
+            e.stages.len(),
+            photomatch::report::format::number(e.wall_seconds())
+        );
         for s in &e.stages {
             out += &format!("    {}  {:<18} {:>8.3} s  {}\n", s.key.short(), s.kind, s.seconds, s.label);
         }
         out += "  metrics:\n";
         for m in &e.metrics {
-            let sigma = m.uncertainty.map_or_else(String::new, |s| format!(" ± {}", photomatch::report::format::number(s)));
+            let sigma = m
+                .uncertainty
+                .map_or_else(String::new, |s| format!(" ± {}", photomatch::report::format::number(s)));
             out += &format!("    {} = {}{sigma}\n", m.name, photomatch::report::format::number(m.value));
         }
         for (name, h) in &e.report {
@@ -257,7 +317,10 @@ fn show(archive: &Archive, commit: &str, experiment: Option<&str>, json: bool) -
 
 fn diff_commits(archive: &Archive, a: &str, b: &str, experiment: Option<&str>, json: bool) -> anyhow::Result<ExitCode> {
     let (ea, eb) = (entries(archive, a, experiment)?, entries(archive, b, experiment)?);
-    let diffs: Vec<Diff> = ea.iter().filter_map(|x| eb.iter().find(|y| y.experiment == x.experiment).map(|y| diff(x, y))).collect();
+    let diffs: Vec<Diff> = ea
+        .iter()
+        .filter_map(|x| eb.iter().find(|y| y.experiment == x.experiment).map(|y| diff(x, y)))
+        .collect();
     if diffs.is_empty() {
         anyhow::bail!("the two commits have no experiment archived at both; `photomatch archive list` shows what each has");
     }
@@ -269,7 +332,14 @@ fn diff_commits(archive: &Archive, a: &str, b: &str, experiment: Option<&str>, j
     let opt = |x: Option<f64>| x.map_or_else(|| "-".to_string(), n);
     let mut out = String::new();
     for d in &diffs {
-        out += &format!("{}: {} ({}) → {} ({})\n", d.experiment, short(&d.a.hash), d.a.subject, short(&d.b.hash), d.b.subject);
+        out += &format!(
+            "{}: {} ({}) → {} ({})\n",
+            d.experiment,
+            short(&d.a.hash),
+            d.a.subject,
+            short(&d.b.hash),
+            d.b.subject
+        );
         out += &format!("  {:<20} {:>12} {:>12} {:>12} {:>10}\n", "metric", "a", "b", "b − a", "σ");
         for m in &d.metrics {
             let flag = match m.beyond_noise {
@@ -277,7 +347,14 @@ fn diff_commits(archive: &Archive, a: &str, b: &str, experiment: Option<&str>, j
                 Some(false) => "within noise".to_string(),
                 None => "no uncertainty recorded".to_string(),
             };
-            out += &format!("  {:<20} {:>12} {:>12} {:>12} {:>10}  {flag}\n", m.name, opt(m.a), opt(m.b), opt(m.difference), opt(m.sigma));
+            out += &format!(
+                "  {:<20} {:>12} {:>12} {:>12} {:>10}  {flag}\n",
+                m.name,
+                opt(m.a),
+                opt(m.b),
+                opt(m.difference),
+                opt(m.sigma)
+            );
         }
         let hash = |h: Option<Hash>| h.map_or_else(|| "(none)".to_string(), |h| h.short());
         out += &format!("  stages whose keys differ (their parameters, inputs or code changed): {}\n", d.stages.len());
@@ -312,7 +389,10 @@ fn rerun_commit(archive: &Archive, commit: &str, experiment: Option<&str>, json:
                 let what = match s.verdict {
                     Verdict::Reproduced => "reproduced: same key, same bytes".to_string(),
                     Verdict::KeyReproduced => "same key (its outputs hold measured times, not compared)".to_string(),
-                    Verdict::Failed => format!("REPRODUCIBILITY FAILURE: same key, different output ({})", s.differing.keys().cloned().collect::<Vec<_>>().join(", ")),
+                    Verdict::Failed => format!(
+                        "REPRODUCIBILITY FAILURE: same key, different output ({})",
+                        s.differing.keys().cloned().collect::<Vec<_>>().join(", ")
+                    ),
                     Verdict::KeyChanged => "key differs: its parameters, inputs or the code changed since".to_string(),
                     Verdict::Missing => "only one of the two runs has this stage".to_string(),
                 };
