@@ -27,7 +27,8 @@ pub struct Repo {
 pub struct Commit {
     /// The full hash.
     pub hash: String,
-    /// The committer date, strict ISO 8601 (`2026-12-15T09:12:03+00:00`).
+    /// The committer date in UTC, ISO 8601 (`2026-12-15T09:12:03Z`), so that dates of
+    /// commits made in different time zones sort as text.
     pub date: String,
     /// The first line of its message.
     pub subject: String,
@@ -48,6 +49,8 @@ fn git(dir: &Path, args: &[&str]) -> anyhow::Result<Vec<u8>> {
     let out = Command::new("git")
         .arg("-C")
         .arg(dir)
+        // Dates in UTC (see `Commit::date`).
+        .env("TZ", "UTC")
         .args(args)
         .output()
         .context("running git (is it installed and on PATH?)")?;
@@ -114,7 +117,11 @@ impl Repo {
 
     /// The date and subject of commit `hash`.
     pub fn commit(&self, hash: &str) -> anyhow::Result<Commit> {
-        let text = String::from_utf8_lossy(&git(&self.root, &["show", "-s", "--format=%H%x00%cI%x00%s", hash, "--"])?).into_owned();
+        let text = String::from_utf8_lossy(&git(
+            &self.root,
+            &["show", "-s", "--date=format-local:%Y-%m-%dT%H:%M:%SZ", "--format=%H%x00%cd%x00%s", hash, "--"],
+        )?)
+        .into_owned();
         let mut fields = text.trim_end_matches('\n').splitn(3, '\0');
         let mut next = || fields.next().map(str::to_string).with_context(|| format!("git show of {hash} gave {text:?}"));
         Ok(Commit {
@@ -234,6 +241,7 @@ mod tests {
         let repo = Repo::containing(&d.join("a.yaml")).unwrap();
         let head = repo.head().unwrap();
         assert_eq!((head.hash.len(), head.subject.as_str()), (40, "first: the manifest"));
+        assert!(head.date.len() == 20 && head.date.ends_with('Z'), "UTC: {}", head.date);
         assert_eq!(repo.resolve(&head.hash[..7]).unwrap(), head.hash);
         assert!(repo.resolve("0000000").unwrap_err().to_string().contains("names no commit"));
         assert_eq!(repo.dirty(&[d.join("a.yaml")]).unwrap(), None);
