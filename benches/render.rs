@@ -19,6 +19,12 @@
 //! representation, the resolution, its sample count and the render stage's code version
 //! (`stages::render::VERSION`, raised whenever the code gives other pixels).
 //!
+//! Then the cost of what a scene does not use (issue 16, item 3): the same box with a
+//! dispersive BK7 glass declared but on no shape, rendered alternately with the plain box,
+//! [`FEATURE_RUNS`] times each at `BENCH_FEATURE_SPP` (default 64) with 16 bins; the scene
+//! analysis drops the unused material, so the ratio of the medians should be 1 within the
+//! runs' spread.
+//!
 //! Environment: `BENCH_SPP` (default 1024), `BENCH_REF_SPP` (4096), `BENCH_RES` (256),
 //! `BENCH_REPR` (`bins`, `hero` or `all`, the default).
 
@@ -30,6 +36,8 @@ use photomatch::manifest::render::SpectralSpec;
 use photomatch::render::film::Sampling;
 use photomatch::render::image::render_image;
 use photomatch::render::integrator::{Counters, Transport};
+use photomatch::render::materials::Material;
+use photomatch::render::materials::ior::{Dispersion, Ior, Preset, SellmeierSpec};
 use photomatch::render::sensor;
 use photomatch::spectrum::WavelengthSampler;
 use photomatch::stages::render::{RenderParams, build_camera, build_scene, representation};
@@ -62,7 +70,7 @@ fn render(p: &RenderParams, spectral: &SpectralSpec, spp: u32, seed: u32) -> (Im
     let t = Transport { max_depth: p.render.max_depth, rr_depth: p.render.rr_depth, strategy: p.render.strategy };
     let responses = sensor::responses(p.sensitivities.as_ref().expect("the Cornell camera is a CSV"), p.render.observer);
     let start = Instant::now();
-    let (film, c) = render_image(&scene, &camera, representation(spectral).expect("repr"), responses, Sampling { spp, seed }, t, &|_| {}).expect("render");
+    let (film, c) = render_image(&scene, &camera, representation(spectral, &scene, p.render.observer).expect("repr").0, responses, Sampling { spp, seed, kind: Default::default() }, t, &|_| {}).expect("render");
     let seconds = start.elapsed().as_secs_f64();
     (film.mean.iter().map(|m| [m[0], m[1], m[2]]).collect(), c, seconds)
 }
@@ -101,6 +109,27 @@ fn rel_mse(x: &Image, r: &Image, mean: f64) -> f64 {
     sum / (3 * x.len()) as f64
 }
 
+/// Renders of each scene in the unused-feature comparison.
+const FEATURE_RUNS: usize = 5;
+
+/// Median and spread (half the range) of the seconds of `FEATURE_RUNS` renders of each of
+/// `scenes`, run alternately so that a slow spell of the machine hits both.
+fn feature_costs(scenes: &[&RenderParams], spectral: &SpectralSpec, spp: u32) -> Vec<(f64, f64)> {
+    let mut seconds = vec![Vec::new(); scenes.len()];
+    for _ in 0..FEATURE_RUNS {
+        for (p, s) in scenes.iter().zip(&mut seconds) {
+            s.push(render(p, spectral, spp, 1).2);
+        }
+    }
+    seconds
+        .into_iter()
+        .map(|mut s| {
+            s.sort_by(f64::total_cmp);
+            (s[s.len() / 2], (s[s.len() - 1] - s[0]) / 2.0)
+        })
+        .collect()
+}
+
 /// The mean of Mitsuba 3's image of the scene (its units), the scale of the issue's figures.
 const MITSUBA_MEAN: f64 = 0.123;
 
@@ -125,5 +154,20 @@ fn main() {
             issue * s,
             c.invalid
         );
+    }
+
+    let feature_spp = env("BENCH_FEATURE_SPP", 64);
+    let mut unused_glass = p.clone();
+    let bk7 = Ior::Dispersive(Dispersion::Sellmeier(SellmeierSpec::Preset(Preset::Bk7)));
+    unused_glass.materials.insert("unused_glass".into(), Material::Glass { ior: bk7 });
+    let bins = SpectralSpec::Bins { count: 16, lo_nm: 400.0, hi_nm: 700.0 };
+    let costs = feature_costs(&[&p, &unused_glass], &bins, feature_spp);
+    println!();
+    println!("Cost of what a scene does not use: {res}×{res}, {feature_spp} spp, 16 bins, median of {FEATURE_RUNS} alternating runs (± half the range)");
+    println!("| scene | seconds | ratio to the plain box |");
+    println!("|---|---|---|");
+    let base = costs[0].0;
+    for (what, (median, spread)) in ["Cornell box", "Cornell box + unused dispersive glass declared"].iter().zip(&costs) {
+        println!("| {what} | {median:.3} ± {spread:.3} | {:.3} |", median / base);
     }
 }

@@ -197,6 +197,7 @@ mod tests {
             mean: vec![[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [0.5; 6]],
             sigma: vec![[0.5, 0.25, 1e30, 0.0, 0.5, 0.0], [1e-30, 0.0, 0.0, 0.0, 0.25, 0.0]],
             object: vec![PixelObject { id: 1, coverage: 1.0 }; 2],
+            peak: vec![[2.0; 6], [1.0; 6]],
         };
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("render.exr");

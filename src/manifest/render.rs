@@ -5,7 +5,9 @@
 //!   resolution: [256, 256]     # at most 16384 a side and 16777216 pixels in all
 //!   spp: 256                   # ≥ 1
 //!   max_depth: 8               # path segments, as Mitsuba counts them; ≥ 1
-//!   spectral: {bins: {count: 16, lo_nm: 380, hi_nm: 780}}    # or {hero: visible}
+//!   spectral: {bins: {count: 16, lo_nm: 380, hi_nm: 780}}    # or {hero: visible}, or
+//!             # {auto: {delta_e: 0.5, lo_nm: 400, hi_nm: 700, bounces: 3}}: the fewest bins
+//!             # within ΔE00 0.5 on the scene's own light (crate::spectrum::bin_choice)
 //!   sampler: sobol             # Owen-scrambled Sobol points (default), or independent
 //!   exposure: {scale: 1.0}     # or {camera_equation: {f_number: 8, exposure_time_s: 0.01, transmittance: 1}}
 //! ```
@@ -22,6 +24,7 @@ use crate::render::image::SUPPORTED_LENGTHS;
 use crate::render::integrator::Strategy;
 use crate::render::sampler::SamplerKind;
 use crate::render::sensor::Exposure;
+use crate::spectrum::bin_choice::MAX_BOUNCES;
 use crate::spectrum::{BoxBins, Observer, WavelengthSampler};
 
 /// Render settings.
@@ -85,6 +88,38 @@ pub enum SpectralSpec {
     },
     /// 4 hero wavelengths per path.
     Hero(crate::spectrum::WavelengthSampler),
+    /// The fewest bins whose colour error on the scene's own spectra is within a tolerance
+    /// (`crate::spectrum::bin_choice`), chosen when the render runs.
+    Auto(AutoBins),
+}
+
+/// `spectral: {auto: {delta_e: 0.5}}`: the bin count is chosen from the scene's spectra.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AutoBins {
+    /// The largest CIEDE2000 allowed on any light the scene can produce.
+    pub delta_e: f64,
+    /// Lower end of the bins (nm).
+    #[serde(default = "default_lo_nm")]
+    pub lo_nm: f64,
+    /// Upper end of the bins (nm).
+    #[serde(default = "default_hi_nm")]
+    pub hi_nm: f64,
+    /// Products of up to this many reflectances are compared (interreflection).
+    #[serde(default = "default_bounces")]
+    pub bounces: usize,
+}
+
+fn default_lo_nm() -> f64 {
+    400.0
+}
+
+fn default_hi_nm() -> f64 {
+    700.0
+}
+
+fn default_bounces() -> usize {
+    3
 }
 
 impl Check for RenderSection {
@@ -105,6 +140,15 @@ impl Check for RenderSection {
                 cx.error_path("render.spectral.hero.uniform", format!("render.spectral.hero.uniform needs 0 < lo < hi nm, got {lo}–{hi}"));
             }
             SpectralSpec::Hero(_) => {}
+            SpectralSpec::Auto(a) => {
+                cx.positive("render.spectral.auto.delta_e", a.delta_e);
+                if !(a.lo_nm > 0.0 && a.lo_nm < a.hi_nm && a.hi_nm.is_finite()) {
+                    cx.error_path("render.spectral.auto", format!("render.spectral.auto needs 0 < lo_nm < hi_nm, got {}–{} nm", a.lo_nm, a.hi_nm));
+                }
+                if !(1..=MAX_BOUNCES).contains(&a.bounces) {
+                    cx.error_path("render.spectral.auto.bounces", format!("render.spectral.auto.bounces = {}: use 1 to {MAX_BOUNCES}", a.bounces));
+                }
+            }
         }
         match self.exposure {
             Some(Exposure::Scale(k)) => {

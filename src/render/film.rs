@@ -1,6 +1,6 @@
 //! The film: per-pixel sums of K sensor channels and of their squares over the pixel's
-//! samples, in f64, each pixel accumulated by one thread in sample order, and the object its
-//! primary rays hit most often ([`super::object_id`]). Tiles run in parallel (rayon) and are
+//! samples, in f64, each pixel accumulated by one thread in sample order, its largest single
+//! sample, and the object its primary rays hit most often ([`super::object_id`]). Tiles run in parallel (rayon) and are
 //! written back in a fixed order, so any thread count gives the same bits.
 
 use rayon::prelude::*;
@@ -43,6 +43,9 @@ pub struct Film<const K: usize> {
     pub sigma: Vec<[f64; K]>,
     /// Row-major per-pixel object (the most frequent first hit) and its coverage.
     pub object: Vec<PixelObject>,
+    /// Row-major per-pixel largest single sample of each channel: how far one sample
+    /// stands out of its pixel ([`super::health`]: fireflies).
+    pub peak: Vec<[f64; K]>,
 }
 
 /// What one pixel accumulates.
@@ -50,6 +53,7 @@ pub struct Film<const K: usize> {
 struct PixelSum<const K: usize> {
     sum: [f64; K],
     sum_sq: [f64; K],
+    peak: [f64; K],
     hits: FirstHits,
 }
 
@@ -84,6 +88,7 @@ pub fn render<const N: usize, const K: usize>(
     let mut mean = vec![[0.0; K]; pixels];
     let mut sigma = vec![[0.0; K]; pixels];
     let mut object = vec![PixelObject { id: 0, coverage: 0.0 }; pixels];
+    let mut peak = vec![[0.0; K]; pixels];
     let mut counters = Counters::default();
     for (&(x0, y0), (pixels, c)) in tiles.iter().zip(&done) {
         counters.add(c);
@@ -97,10 +102,11 @@ pub fn render<const N: usize, const K: usize>(
                 sigma[i] =
                     std::array::from_fn(|k| if sampling.spp > 1 { ((p.sum_sq[k] / n - mean[i][k] * mean[i][k]) / (n - 1.0)).max(0.0).sqrt() } else { 0.0 });
                 object[i] = p.hits.mode();
+                peak[i] = p.peak;
             }
         }
     }
-    (Film { width: w, height: h, spp: sampling.spp, mean, sigma, object }, counters)
+    (Film { width: w, height: h, spp: sampling.spp, mean, sigma, object, peak }, counters)
 }
 
 fn render_pixel<const N: usize, const K: usize>(
@@ -111,7 +117,7 @@ fn render_pixel<const N: usize, const K: usize>(
     y: u32,
     counters: &mut Counters,
 ) -> PixelSum<K> {
-    let mut acc = PixelSum { sum: [0.0; K], sum_sq: [0.0; K], hits: FirstHits::default() };
+    let mut acc = PixelSum { sum: [0.0; K], sum_sq: [0.0; K], peak: [0.0; K], hits: FirstHits::default() };
     for s in 0..sampling.spp {
         let sampler = PixelSampler::of_kind(sampling.kind, x, y, s, sampling.seed);
         let [px, py, lx, ly] = sampler.get4(SET_CAMERA);
@@ -123,9 +129,10 @@ fn render_pixel<const N: usize, const K: usize>(
         let (v, dropped) = tracer.setup.respond(&l, &lambdas);
         counters.invalid += dropped as u64;
         if v.iter().all(|c| c.is_finite()) {
-            for ((a, a_sq), x) in acc.sum.iter_mut().zip(&mut acc.sum_sq).zip(v) {
+            for (((a, a_sq), peak), x) in acc.sum.iter_mut().zip(&mut acc.sum_sq).zip(&mut acc.peak).zip(v) {
                 *a += x;
                 *a_sq += x * x;
+                *peak = peak.max(x);
             }
         } else {
             counters.invalid += 1;

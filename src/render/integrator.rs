@@ -23,7 +23,8 @@
 //! (ω_o against the geometric normal) inverts its relative index. At the first vertex whose
 //! sampled direction depends on wavelength (dispersive glass) the path keeps one carried
 //! value from then on ([`PathLambdas::keep_one`]: the hero, or one bin drawn uniformly,
-//! weighted by the count). Scenes without such materials pay one flag test per bounce.
+//! weighted by the count). Scenes without such materials get a
+//! tracer compiled without that test ([`crate::render::analysis`]).
 
 use glam::DVec3;
 
@@ -99,8 +100,19 @@ fn is_finite<const N: usize>(v: &[f64; N]) -> bool {
 impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
     /// The radiance (N carried values) arriving along `ray`, estimated with the sampler's
     /// dimensions from set 2 on, and the shape `ray` hit first (`None`: it escaped), for the
-    /// film's object IDs.
-    pub fn radiance(&self, mut ray: Ray, lambdas: &PathLambdas, sampler: &PixelSampler, counters: &mut Counters) -> ([f64; N], Option<u32>) {
+    /// film's object IDs. The path is traced by the integrator built for what the scene
+    /// uses ([`crate::render::analysis`]): only a scene with a dispersive material gets the
+    /// one that tests for it.
+    pub fn radiance(&self, ray: Ray, lambdas: &PathLambdas, sampler: &PixelSampler, counters: &mut Counters) -> ([f64; N], Option<u32>) {
+        if self.scene.analysis.dispersive {
+            self.trace::<true>(ray, lambdas, sampler, counters)
+        } else {
+            self.trace::<false>(ray, lambdas, sampler, counters)
+        }
+    }
+
+    /// [`Self::radiance`], with or without the test for wavelength-dependent scattering.
+    fn trace<const DISPERSIVE: bool>(&self, mut ray: Ray, lambdas: &PathLambdas, sampler: &PixelSampler, counters: &mut Counters) -> ([f64; N], Option<u32>) {
         let (scene, t) = (self.scene, self.transport);
         let mut first_hit = None;
         let mut l = [0.0; N];
@@ -155,7 +167,7 @@ impl<const N: usize, const K: usize> PathTracer<'_, N, K> {
             if inside && flags.contains(Flags::TRANSMISSION) {
                 bsdf.seen_from_inside();
             }
-            if flags.contains(Flags::WAVELENGTH_DEPENDENT) {
+            if DISPERSIVE && flags.contains(Flags::WAVELENGTH_DEPENDENT) {
                 let j = *carried.get_or_insert_with(|| lambdas.keep_one(&mut beta, || sampler.wavelength_choice(bounce)));
                 bsdf.carry_only(j);
             }

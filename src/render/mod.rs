@@ -14,12 +14,14 @@
 //!   luminance, exposure), [`image`] (one call from scene to film), [`output`] (EXR, PNG),
 //!   [`false_colour`] (the luminance figure with its colour bar).
 
+pub mod analysis;
 pub mod bvh;
 pub mod camera;
 pub mod chart;
 pub mod chi2;
 pub mod false_colour;
 pub mod film;
+pub mod health;
 pub mod image;
 pub mod integrator;
 pub mod lights;

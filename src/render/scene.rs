@@ -10,6 +10,7 @@ use glam::DVec3;
 
 use crate::spectrum::{Nm, Spectrum};
 
+use super::analysis::Analysis;
 use super::bvh::Bvh;
 use super::lights::area::AreaLight;
 use super::lights::chooser::LightChooser;
@@ -87,7 +88,7 @@ pub struct SceneBuilder {
     object_of: Vec<u32>,
     objects: Vec<String>,
     light_of: Vec<Option<u32>>,
-    materials: Vec<Material>,
+    materials: Vec<(String, Material)>,
     emitters: Vec<Emitter>,
     lights: Vec<AreaLight>,
     delta_lights: Vec<Light>,
@@ -98,7 +99,7 @@ impl SceneBuilder {
     pub fn material(&mut self, name: &str, material: Material) -> Result<u32, SceneError> {
         material.check().map_err(|source| SceneError::Material { name: name.to_string(), source })?;
         material.log_choices(name);
-        self.materials.push(material);
+        self.materials.push((name.to_string(), material));
         Ok(self.materials.len() as u32 - 1)
     }
 
@@ -177,44 +178,47 @@ impl SceneBuilder {
     /// Builds the BVH and the light chooser over the area lights, then the delta lights in
     /// the order added, by emitted power ([`Light::power`]: Φ = π A ∫L dλ × sides for an
     /// area light, Φ = 4π ∫I dλ for a point light, pbrt-v4's closed form for a spot, the
-    /// file's flux in watts for an IES luminaire). Logs the material and light models in use.
+    /// file's flux in watts for an IES luminaire). Drops the materials no shape uses, and
+    /// logs the [`Analysis`] of what the scene uses.
     pub fn build(self) -> Scene {
         let radiances: Vec<Spectrum> = self.emitters.iter().map(|e| e.radiance.clone()).collect();
         let first_delta = self.lights.len();
         let lights: Vec<Light> = self.lights.into_iter().map(Light::Area).chain(self.delta_lights).collect();
         let weights: Vec<f64> = lights.iter().map(|l| l.power(&radiances)).collect();
+        let mut used = vec![false; self.materials.len()];
+        for &m in &self.material_of {
+            used[m as usize] = true;
+        }
+        // The used materials keep their order; `renumber[old]` is a used one's new index.
+        let (mut materials, mut material_names, mut unused, mut renumber) = (Vec::new(), Vec::new(), Vec::new(), vec![0; used.len()]);
+        for (old, ((name, material), used)) in self.materials.into_iter().zip(used).enumerate() {
+            if used {
+                renumber[old] = materials.len() as u32;
+                materials.push(material);
+                material_names.push(name);
+            } else {
+                unused.push(name);
+            }
+        }
+        let analysis = Analysis::of(&materials, unused, &lights);
         let scene = Scene {
             bvh: Bvh::new(&self.shapes),
             chooser: LightChooser::new(&weights),
             shapes: self.shapes,
-            material_of: self.material_of,
+            material_of: self.material_of.iter().map(|&m| renumber[m as usize]).collect(),
             object_of: self.object_of,
             objects: self.objects,
             light_of: self.light_of,
-            materials: self.materials,
+            materials,
+            material_names,
             emitters: self.emitters,
             lights,
             first_delta,
+            analysis,
         };
-        tracing::info!("models in use: materials {}; lights {}", scene.material_models(), scene.light_models());
+        tracing::info!("scene analysis: {}", scene.analysis.summary());
         scene
     }
-}
-
-/// `"2 area, 1 spot"`: each distinct name with its count, in order of first appearance;
-/// `"none"` for no names.
-fn census<'a>(names: impl Iterator<Item = &'a str>) -> String {
-    let mut counts: Vec<(&str, usize)> = Vec::new();
-    for name in names {
-        match counts.iter_mut().find(|(m, _)| *m == name) {
-            Some((_, n)) => *n += 1,
-            None => counts.push((name, 1)),
-        }
-    }
-    if counts.is_empty() {
-        return "none".into();
-    }
-    counts.iter().map(|(m, n)| format!("{n} {m}")).collect::<Vec<_>>().join(", ")
 }
 
 /// A built scene.
@@ -229,8 +233,10 @@ pub struct Scene {
     pub objects: Vec<String>,
     /// Light index of each emitting shape.
     pub light_of: Vec<Option<u32>>,
-    /// The materials.
+    /// The materials some shape uses.
     pub materials: Vec<Material>,
+    /// Their names, as declared.
+    pub material_names: Vec<String>,
     /// Distinct emitters.
     pub emitters: Vec<Emitter>,
     /// Every light: one area light per emitting shape (the indices in `light_of`), then the
@@ -243,6 +249,8 @@ pub struct Scene {
     pub bvh: Bvh,
     /// Picks a light for next-event estimation, by its index in `lights`.
     pub chooser: LightChooser,
+    /// What the scene uses: the integrator is built for it.
+    pub analysis: Analysis,
 }
 
 /// A scene's spectra in one representation.
@@ -280,16 +288,32 @@ impl Scene {
         }
     }
 
-    /// The light models in use and how many of each (`"2 area, 1 spot"`; `"none"`).
-    pub fn light_models(&self) -> String {
-        census(self.lights.iter().map(Light::model))
+    /// The reflectances of the materials in use, named by material (`ball 2` for a
+    /// material's second), and the spectra of the emitters and delta lights (`emitter 1`,
+    /// `spot light 1`): the light this scene can produce is an emitter's times products of
+    /// reflectances ([`crate::spectrum::bin_choice`]).
+    pub fn named_spectra(&self) -> (Vec<(String, Spectrum)>, Vec<(String, Spectrum)>) {
+        let mut reflectances = Vec::new();
+        for (name, m) in self.material_names.iter().zip(&self.materials) {
+            let r = m.reflectances();
+            let many = r.len() > 1;
+            reflectances.extend(r.into_iter().enumerate().map(|(i, s)| (if many { format!("{name} {}", i + 1) } else { name.clone() }, s.clone())));
+        }
+        let emitters = self.emitters.iter().enumerate().map(|(i, e)| (format!("emitter {}", i + 1), e.radiance.clone()));
+        let delta = self.lights[self.first_delta..].iter().enumerate().filter_map(|(i, l)| Some((format!("{} light {}", l.model(), i + 1), l.intensity()?.clone())));
+        (reflectances, emitters.chain(delta).collect())
     }
 
-    /// The material models in use and how many materials of each
+    /// The light models in use and how many of each (`"2 area, 1 spot"`; `"none"`).
+    pub fn light_models(&self) -> &str {
+        &self.analysis.lights
+    }
+
+    /// The material models some shape uses and how many materials of each
     /// (`"3 lambertian, 1 dispersive glass"`; `"none"`): what the renderer builds for this
-    /// scene, since a model no material uses costs nothing.
-    pub fn material_models(&self) -> String {
-        census(self.materials.iter().map(Material::model))
+    /// scene, since a model no shape uses is dropped.
+    pub fn material_models(&self) -> &str {
+        &self.analysis.materials
     }
 
     /// Chooses a light with `u[0]` (by power) and samples it from `p` with the remapped

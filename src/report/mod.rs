@@ -9,7 +9,8 @@
 //! **render** (`render`, `spectral_resolution`), **comparison** (`compare`), other
 //! results, then the **sweep** (one row per sweep point with the swept values and every
 //! scalar metric the variant's stages recorded; see [`sweep`]; and the fit of the swept
-//! parameter(s) to a metric, see [`fit`], whose statement also heads the verdict) and **provenance** (the
+//! parameter(s) to a metric, see [`fit`], whose statement also heads the verdict), the
+//! **numerical health** of the renders and comparisons (see [`health`]) and **provenance** (the
 //! manifest's hash, the tool's version and commit, the machine, and every stage's key and
 //! wall time; see [`provenance`]). In its section each stage shows its metrics (formatted by
 //! [`format::metric`]: units and three significant digits; `summary.json` keeps the full
@@ -37,6 +38,7 @@
 pub mod figure;
 pub mod fit;
 pub mod format;
+pub mod health;
 pub mod provenance;
 pub mod sweep;
 pub mod verdict;
@@ -78,6 +80,9 @@ pub struct ReportData {
     /// The fit of the swept parameter(s), when the sweep has one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fit: Option<fit::FitReport>,
+    /// Invalid samples and fireflies of the renders, extreme z-scores of the comparisons.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub health: Option<health::HealthSection>,
     /// Manifest, tool, commit and machine.
     pub provenance: Provenance,
     /// Embedded files, each with the stage that contributed it.
@@ -289,6 +294,18 @@ mod tests {
                 rows: vec![vec!["4".into(), "0.5".into()]],
             }),
             fit: None,
+            health: health::HealthSection::new(
+                vec![health::RenderHealth {
+                    stage: "demo/render".into(),
+                    paths: 1310720,
+                    invalid_samples: 3,
+                    invalid_fraction: 3.0 / 1310720.0,
+                    firefly_fraction: 0.0125,
+                    largest_sample_ratio: 812.0,
+                    largest_at: Some([17, 4]),
+                }],
+                &[],
+            ),
             provenance: Provenance {
                 manifest: "experiments/demo.yaml".into(),
                 manifest_hash: "fedcba9876543210".repeat(4),
@@ -320,6 +337,7 @@ mod tests {
             "<h1>Demo &lt;&amp;&gt;</h1>",
             "<h2>Verdict</h2>",
             "<h2>Render</h2>",
+            "<h2>Numerical health</h2>",
             "<h2>Sweep</h2>",
             "<h2>Provenance</h2>",
         ]

@@ -35,6 +35,7 @@
 //! In both, radiance in W m⁻² sr⁻¹ nm⁻¹ against x̄ȳz̄ gives ∫ L x̄ dλ; multiply by
 //! [`xyz::K_M`] for cd/m², or by [`xyz::reflective_k`] of the light for relative XYZ.
 
+pub mod bin_choice;
 pub mod bins;
 pub mod blackbody;
 pub mod cie;

@@ -27,7 +27,8 @@ use crate::render::camera::Camera;
 use crate::render::chart::{PATCHES, board_name, patch_name};
 use crate::render::false_colour::luminance_svg;
 use crate::render::film::Sampling;
-use crate::render::image::render_image;
+use crate::render::health::Health;
+use crate::render::image::{SUPPORTED_LENGTHS, render_image};
 use crate::render::integrator::Transport;
 use crate::render::lights::area::{EmitterStrength, radiance_factor};
 use crate::render::lights::ies::{IesLight, Mounting};
@@ -41,6 +42,8 @@ use crate::render::shape::Shape;
 use crate::render::spectral::Representation;
 use crate::render::sphere::Sphere;
 use crate::render::triangle::Triangle;
+use crate::spectrum::Observer;
+use crate::spectrum::bin_choice::{BinChoice, choose_bins};
 use crate::spectrum::blackbody::{blackbody_spectrum, cie_a_spectrum};
 use crate::spectrum::xyz::emissive_xyz;
 use crate::spectrum::{BoxBins, Sensitivities, Spectrum};
@@ -216,7 +219,9 @@ mod material_keys {
 /// 4: the concentric map's own sin/cos polynomials: pixels differ in the last digits.
 /// 5: the EXR's `sigma` layer (σ of R, G, B, Y) replaces `variance` (σ² of Y), and an
 ///    `object` layer and `objects.json` are written; degenerate mesh triangles are dropped.
-pub const VERSION: u32 = 5;
+/// 6: `health.json` (invalid samples, fireflies) and the scene's analysis in `render.json`;
+///    materials no shape uses are dropped (same pixels).
+pub const VERSION: u32 = 6;
 
 /// The render stage.
 pub struct RenderStage {
@@ -242,6 +247,8 @@ pub struct RenderRecord {
     /// Degenerate mesh triangles dropped (zero area or non-finite), per object that had any.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub degenerate_triangles: BTreeMap<String, usize>,
+    /// What the scene uses, which the integrator was built for.
+    pub analysis: crate::render::analysis::Analysis,
 }
 
 /// One entry of `objects.json`.
@@ -421,11 +428,20 @@ pub fn stage(p: &mut Planner, scene: &SceneSection, render: &RenderSection, sens
     Ok(RenderStage { params, meshes })
 }
 
-/// The spectral representation a section asks for.
-pub fn representation(s: &SpectralSpec) -> anyhow::Result<Representation> {
+/// The spectral representation a section asks for, for `scene`; with `auto`, the bin count
+/// chosen from the scene's own spectra, and the choice.
+pub fn representation(s: &SpectralSpec, scene: &Scene, observer: Observer) -> anyhow::Result<(Representation, Option<BinChoice>)> {
     Ok(match *s {
-        SpectralSpec::Bins { count, lo_nm, hi_nm } => Representation::Bins(BoxBins::new(lo_nm, hi_nm, count)?),
-        SpectralSpec::Hero(sampler) => Representation::Hero(sampler),
+        SpectralSpec::Bins { count, lo_nm, hi_nm } => (Representation::Bins(BoxBins::new(lo_nm, hi_nm, count)?), None),
+        SpectralSpec::Hero(sampler) => (Representation::Hero(sampler), None),
+        SpectralSpec::Auto(a) => {
+            let (reflectances, emitters) = scene.named_spectra();
+            anyhow::ensure!(!emitters.is_empty(), "render.spectral.auto: the scene has no emitter or light to choose a bin count for");
+            let candidates: Vec<usize> = SUPPORTED_LENGTHS.iter().copied().filter(|&n| n >= 3).collect();
+            let choice = choose_bins(&reflectances, &emitters, observer, (a.lo_nm, a.hi_nm), a.bounces, a.delta_e, &candidates)?;
+            tracing::info!("render.spectral.auto: {}", choice.summary());
+            (Representation::Bins(BoxBins::new(a.lo_nm, a.hi_nm, choice.bins)?), Some(choice))
+        }
     })
 }
 
@@ -578,7 +594,7 @@ impl Stage for RenderStage {
         let p = &self.params;
         let BuiltScene { scene, degenerate_triangles } = build(p, &|file| self.meshes.get(file).cloned().unwrap_or_else(|| PathBuf::from(file)))?;
         let camera = build_camera(p)?;
-        let repr = representation(&p.render.spectral)?;
+        let (repr, bin_choice) = representation(&p.render.spectral, &scene, p.render.observer)?;
         let sensitivities = match &p.sensitivities {
             Some(s) => s.clone(),
             None => ctx.input(CAMERA_INPUT)?.read_json::<Sensitivities>("sensitivities.json")?,
@@ -629,7 +645,20 @@ impl Stage for RenderStage {
         }
         ctx.write_json("objects.json", &ObjectTable::of(&scene))?;
         let dropped: usize = degenerate_triangles.values().sum();
-        ctx.write_json("render.json", &RenderRecord { counters, exposure, preview_exposure, mean_luminance, degenerate_triangles })?;
+        let health = Health::of(&film, &counters, LUMINANCE);
+        ctx.write_json("health.json", &health)?;
+        ctx.set_meta("invalid_sample_fraction", health.invalid_fraction);
+        ctx.set_meta("firefly_pixel_fraction", health.firefly_fraction);
+        ctx.set_meta("largest_sample_ratio", health.largest.first().map_or(0.0, |p| p.ratio_to_image_mean));
+        ctx.set_meta("scene_analysis", scene.analysis.summary());
+        if let Some(choice) = &bin_choice {
+            ctx.set_meta("spectral_bins", choice.bins);
+            ctx.set_meta("spectral_choice", choice.summary());
+            ctx.write_json("report/spectral_choice.json", &choice.trials)?;
+            std::fs::write(report.join("spectral_choice.caption"), format!("Bin counts tried by render.spectral.auto (ΔE00 ≤ {} over products of up to {} reflectances)", choice.tolerance, choice.bounces))?;
+        }
+        let analysis = scene.analysis.clone();
+        ctx.write_json("render.json", &RenderRecord { counters, exposure, preview_exposure, mean_luminance, degenerate_triangles, analysis })?;
         ctx.set_meta("degenerate_triangles_dropped", dropped);
         if !p.charts.is_empty() {
             ctx.write_json("chart.json", &chart_pixels(p, &camera))?;
@@ -723,7 +752,7 @@ pub(crate) mod tests {
         let camera = build_camera(p).unwrap();
         let t = Transport { max_depth: p.render.max_depth, rr_depth: p.render.rr_depth, strategy: p.render.strategy };
         let s = Sampling { spp: p.render.spp, seed: p.render.seed, kind: p.render.sampler };
-        render_image(&scene, &camera, representation(&p.render.spectral).unwrap(), sensor::responses(p.sensitivities.as_ref().unwrap(), p.render.observer), s, t, &|_| {}).unwrap()
+        render_image(&scene, &camera, representation(&p.render.spectral, &scene, p.render.observer).unwrap().0, sensor::responses(p.sensitivities.as_ref().unwrap(), p.render.observer), s, t, &|_| {}).unwrap()
     }
 
     fn bins16() -> SpectralSpec {
@@ -773,6 +802,25 @@ pub(crate) mod tests {
         assert!(svg.starts_with("<svg") && svg.contains("cd/m²"));
         let record: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("render.json")).unwrap()).unwrap();
         assert!(record["mean_luminance"].as_f64().unwrap() > 0.0);
+    }
+
+    /// `spectral: auto` on the Cornell box at ΔE00 0.5: the 16 bins the experiment shipped
+    /// with miss it already for the red wall seen once (0.56), and interreflection (products
+    /// of up to three reflectances: green × green × green) makes it worse (0.59), as the
+    /// independent renderer showed (issue 16); 32 bins meet it. The choice names the worst.
+    #[test]
+    fn auto_bins_on_the_cornell_box_need_more_than_16() {
+        let auto = |bounces| SpectralSpec::Auto(crate::manifest::render::AutoBins { delta_e: 0.5, lo_nm: 400.0, hi_nm: 700.0, bounces });
+        let choose = |bounces| {
+            let p = cornell(8, 1, auto(bounces));
+            let scene = build_scene(&p, &|f| Path::new(DATA).join(f)).unwrap();
+            representation(&p.render.spectral, &scene, p.render.observer).unwrap().1.unwrap()
+        };
+        let (once, thrice) = (choose(1), choose(3));
+        let at16 = |c: &BinChoice| c.trials.iter().find(|t| t.bins == 16).map(|t| t.max_delta_e2000).unwrap();
+        assert!(once.met && thrice.met && thrice.bins > 16, "once: {}; three bounces: {}", once.summary(), thrice.summary());
+        assert!(at16(&once) > 0.5 && at16(&thrice) > at16(&once), "once: {}; three bounces: {}", once.summary(), thrice.summary());
+        assert!(thrice.trials.last().unwrap().worst.contains(" × "), "{}", thrice.summary());
     }
 
     /// What the render planner once refused is refused by the manifest's checks, at the

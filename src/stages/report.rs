@@ -32,6 +32,9 @@
 //! sweep table is summarised (past [`crate::report::FULL_ROWS`] points), only the stages of
 //! the points the summary shows contribute figures.
 //!
+//! A `render` stage's `health.json` (invalid samples, fireflies) and a `compare` stage's z
+//! summary make the numerical health section ([`crate::report::health`]).
+//!
 //! A `compare` stage's metrics make the verdict at the top ([`crate::report::verdict`]):
 //! `chart.patch_NN.delta_e2000`, `image.relative_mse`, `beyond_noise` and the whole image's
 //! z summary in its `comparison.json`.
@@ -66,6 +69,7 @@ use crate::manifest::fit::{COMPARE, FitSpec};
 use crate::manifest::{Experiment, Reads};
 use crate::report::figure::{EXTENSIONS, caption};
 use crate::report::fit::{FitReport, GridPoint};
+use crate::report::health::{HealthSection, RenderHealth};
 use crate::report::{Figure, Match, Provenance, ReportData, SWEEP_CSV, StageRow, SweepTable, cell_text, incomplete, section};
 use crate::stage::{Artifact, Stage, StageContext};
 
@@ -214,6 +218,7 @@ impl Stage for ReportStage {
         let mut figures_left_out = 0;
         let mut stages = Vec::with_capacity(p.stages.len());
         let mut matches = Vec::new();
+        let mut renders = Vec::new();
         for (role, kind) in &p.stages {
             let row = |key: String, seconds: f64, metrics, outputs, failure| StageRow { label: role.clone(), kind: kind.clone(), key, section: section(kind), seconds, metrics, outputs, failure };
             if let Some(failure) = ctx.failed_inputs().get(role) {
@@ -239,6 +244,9 @@ impl Stage for ReportStage {
             if kind == "compare" {
                 matches.push(Match::of(role, input)?);
             }
+            if kind == "render" {
+                renders.extend(RenderHealth::of(role, input)?);
+            }
             let outputs = input.files.iter().map(|(n, path)| (n.clone(), in_cache(path))).collect();
             let key = input.meta.get(META_KEY).and_then(|k| k.as_str()).unwrap_or_default().to_string();
             let seconds = input.meta.get(META_SECONDS).and_then(serde_json::Value::as_f64).unwrap_or(0.0);
@@ -255,6 +263,7 @@ impl Stage for ReportStage {
             incomplete: incomplete(&stages),
             stages,
             comparisons: matches.len(),
+            health: HealthSection::new(renders, &matches),
             metrics: crate::report::verdict::best(matches),
             sweep,
             fit,

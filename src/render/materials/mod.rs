@@ -221,6 +221,38 @@ impl Material {
         }
     }
 
+    /// The reflectance spectra (factors in [0, 1] that multiply light at a bounce) of the
+    /// material, for choosing a bin count ([`crate::spectrum::bin_choice`]): a glass's
+    /// index and a conductor's n and k are not reflectances (their Fresnel factor is
+    /// smooth in wavelength for the metals and glasses shipped) and are left out.
+    pub fn reflectances(&self) -> Vec<&Spectrum> {
+        match self {
+            Material::Lambertian { reflectance } | Material::Mirror(MirrorParams::Reflectance(reflectance)) => vec![reflectance],
+            Material::Phong(p) | Material::PhongNotes(p) => vec![&p.diffuse, &p.specular],
+            Material::RoughPlastic(p) => vec![&p.diffuse],
+            Material::Mirror(MirrorParams::Conductor { .. }) | Material::Glass { .. } | Material::RoughConductor(_) => vec![],
+        }
+    }
+
+    /// Every flag a BSDF of this material may have, at any wavelength: what the scene
+    /// analysis ([`crate::render::analysis`]) knows before any path is traced. A superset of
+    /// each [`Bsdf::flags`] (a Phong whose diffuse reflectance is 0 somewhere has no diffuse
+    /// lobe there; one above [`glossy::MIRROR_CAP`] has a delta lobe instead of a glossy one).
+    pub fn possible_flags(&self) -> Flags {
+        let (reflect, diffuse, glossy, delta) = (Flags::REFLECTION, Flags::DIFFUSE, Flags::GLOSSY, Flags::SPECULAR);
+        match self {
+            Material::Lambertian { .. } => reflect | diffuse,
+            Material::Phong(p) | Material::PhongNotes(p) => reflect | diffuse | if p.exponent > glossy::MIRROR_CAP { delta } else { glossy },
+            Material::Mirror(_) => reflect | delta,
+            Material::Glass { ior } => {
+                let flags = reflect | Flags::TRANSMISSION | delta;
+                if ior.is_dispersive() { flags | Flags::WAVELENGTH_DEPENDENT } else { flags }
+            }
+            Material::RoughConductor(_) => reflect | glossy,
+            Material::RoughPlastic(_) => reflect | diffuse | glossy,
+        }
+    }
+
     /// The model's name, for the log and the render record: `lambertian`, `phong`,
     /// `phong_notes`, `mirror`, `conductor mirror`, `glass`, `dispersive glass`,
     /// `rough conductor (ggx)`, `rough plastic (beckmann)`, ...
@@ -368,7 +400,7 @@ impl<const N: usize> BxDF<N> for Bsdf<N> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::spectrum::Outside;
 
@@ -378,6 +410,42 @@ mod tests {
 
     fn phong(d: Spectrum, s: Spectrum, exponent: f64) -> Material {
         Material::Phong(PhongParams { diffuse: d, specular: s, exponent })
+    }
+
+    /// One material of every kind, with the lobes each can have (Phong below and above the
+    /// mirror cap, both glasses, both microfacet distributions).
+    pub(crate) fn one_of_each() -> Vec<Material> {
+        use self::ior::{Dispersion, Preset, SellmeierSpec};
+        use self::microfacet::Distribution::{Beckmann, Ggx};
+        let rough = |distribution| RoughConductorParams { distribution, roughness: 0.3, n: flat(0.2), k: flat(3.0) };
+        vec![
+            Material::lambertian(flat(0.5)),
+            phong(flat(0.3), flat(0.6), 50.0),
+            phong(flat(0.3), flat(0.6), 2e7),
+            Material::PhongNotes(PhongParams { diffuse: flat(0.0), specular: flat(0.8), exponent: 10.0 }),
+            Material::Mirror(MirrorParams::Reflectance(flat(0.9))),
+            Material::Mirror(MirrorParams::Conductor { n: flat(0.2), k: flat(3.0) }),
+            Material::Glass { ior: Ior::Constant(1.5) },
+            Material::Glass { ior: Ior::Dispersive(Dispersion::Sellmeier(SellmeierSpec::Preset(Preset::Bk7))) },
+            Material::RoughConductor(rough(Ggx)),
+            Material::RoughConductor(rough(Beckmann)),
+            Material::RoughPlastic(RoughPlasticParams { distribution: Ggx, roughness: 0.2, ior: 1.5, diffuse: flat(0.5) }),
+        ]
+    }
+
+    /// What the scene analysis is told a material may do covers what its BSDF does, at
+    /// every kind of material: a flag missing from `possible_flags` would let the
+    /// integrator skip a branch the material needs (e.g. the dispersive glass's wavelength
+    /// collapse).
+    #[test]
+    fn possible_flags_cover_every_bsdfs_flags() {
+        use crate::render::spectral::Representation;
+        use crate::spectrum::BoxBins;
+        let setup = SpectralSetup::<4, 1>::new(Representation::Bins(BoxBins::new(400.0, 700.0, 4).unwrap()), [flat(1.0)]);
+        for m in one_of_each() {
+            let (bsdf, possible) = (m.prepare(&setup).bsdf(&setup, &PathLambdas::Bins).flags(), m.possible_flags());
+            assert_eq!(possible | bsdf, possible, "{}: its BSDF has {bsdf:?}, the analysis is told {possible:?}", m.model());
+        }
     }
 
     /// Energy and ranges are enforced, with the wavelength and value in the message; the
