@@ -72,7 +72,7 @@ fn a_glass_ball_renders_with_hero_wavelengths_and_with_bins() {
         let metric = |name: &str| render["metrics"].as_array().unwrap().iter().find(|m| m[0] == name).map(|m| m[1].clone());
         assert_eq!(metric("invalid_samples"), Some("0".into()), "{spectral}: {render}");
         let models = metric("material_models").unwrap();
-        assert!(models.as_str().unwrap().contains("1 dispersive glass") && stderr.contains("models in use: materials"), "{spectral}: {models}");
+        assert!(models.as_str().unwrap().contains("1 dispersive glass") && stderr.contains("scene analysis: materials"), "{spectral}: {models}");
         let luminance: f64 = metric("mean_luminance_cd_m2").unwrap().as_str().unwrap().parse().unwrap();
         assert!(luminance.is_finite() && luminance > 0.0, "{spectral}: {render}");
     }
