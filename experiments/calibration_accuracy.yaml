@@ -21,3 +21,11 @@ calibration_accuracy:
   lamp_sets: [[A], [A, D65]]
   evaluate: D65
   wavelengths: [400, 720, 10]
+  # The evaluations that do not flatter (issue 14): each camera photographed (8-bit sRGB,
+  # perspective, 0.5% shot noise) under A and D65 and calibrated, with its family (same
+  # maker, or curves within 5%) left out of the prior; and six synthetic cameras unlike any
+  # measured one (layered sensor, phone, machine vision with an IR tail, peaks ±20 nm,
+  # secondary lobes).
+  photographed:
+    noise: 0.005
+    lamps: [A, D65]

@@ -9,15 +9,25 @@
 //! * the colour error: each camera (true and recovered) gets its least-squares 3 × 3
 //!   camera-to-XYZ matrix on the chart under D65 (CIE 1931 2°), and the mean CIEDE2000
 //!   between the two cameras' colour-corrected patches is what calibrating cost.
+//!
+//! [`run_photographed`] makes the trial honest about the capture (issue 14, item 3): the
+//! chart photographed the way the `photograph` stage does it ([`photographs`]: perspective,
+//! Poisson–Gaussian noise per pixel, the sRGB curve, 8-bit codes), then the whole
+//! calibration on those images, patch location and trimmed means included. The images stay
+//! in memory (what writing and reading the PNGs would give), so a study of fifty cameras
+//! writes no files.
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::basis::{Basis, BasisKind};
+use super::calibration::{PhotoInput, Settings, calibrate_images};
 use super::grid::Grid;
-use super::sensitivity_fit::{self, Observation, Smoothness};
-use super::synth;
+use super::photo::Photo;
+use super::response::ResponseCurve;
+use super::sensitivity_fit::{self, Observation, SensitivityFit, Smoothness};
+use super::synth::{self, Layout, Sensor};
 use crate::spectrum::{Sensitivities, Spectrum};
 
 /// One trial's inputs.
@@ -74,14 +84,62 @@ pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, e
         })
         .collect();
     let fit = sensitivity_fit::fit(grid, &chart, &observations, basis, smoothness)?;
-    let curve_rel_rmse = std::array::from_fn(|c| scaled_rel_error(&fit.channels[c].curve, &grid.sample(&trial.truth.channels[c])));
+    errors(trial.truth, &fit, grid, trial.reflectances, eval)
+}
+
+/// The errors of a fit against `truth` under `eval`.
+pub fn errors(truth: &Sensitivities, fit: &SensitivityFit, grid: &Grid, reflectances: &[Spectrum], eval: &Spectrum) -> anyhow::Result<Errors> {
+    let curve_rel_rmse = std::array::from_fn(|c| scaled_rel_error(&fit.channels[c].curve, &grid.sample(&truth.channels[c])));
     let curve = |c: usize| grid.to_spectrum(fit.channels[c].curve.clone());
     let recovered = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
-    let want = synth::signals(trial.truth, eval, trial.reflectances, 1.0);
-    let got = synth::signals(&recovered, eval, trial.reflectances, 1.0);
+    let want = synth::signals(truth, eval, reflectances, 1.0);
+    let got = synth::signals(&recovered, eval, reflectances, 1.0);
     let (prediction_rel, prediction_angle_deg) = prediction_errors(&want, &got);
-    let delta_e00 = colour_error(&want, &got, trial.reflectances, eval)?;
+    let delta_e00 = colour_error(&want, &got, reflectances, eval)?;
     Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg, delta_e00 })
+}
+
+/// Image size of the photographed trials: the `photograph` stage's default.
+pub const PHOTO_SIZE: [usize; 2] = [480, 330];
+/// Brightest patch at this fraction of clipping (the `photograph` stage's default).
+pub const WHITE_LEVEL: f64 = 0.85;
+
+/// The photographs of a trial the way the `photograph` stage makes them, kept in memory:
+/// one per lamp, the chart slightly in perspective on [`PHOTO_SIZE`], the brightest patch
+/// at [`WHITE_LEVEL`], shot noise `trial.noise` at full scale and read noise a tenth of it,
+/// the sRGB curve, 8-bit codes. Returns what a photographer knows and the images.
+pub fn photographs(trial: &Trial) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>)> {
+    let [width, height] = PHOTO_SIZE;
+    let layout = Layout { width, height, corners: crate::stages::photograph::default_corners(width, height) };
+    let mut inputs = Vec::new();
+    let mut images = Vec::new();
+    for (l, lamp) in trial.lamps.iter().enumerate() {
+        let t = synth::exposure_for(trial.truth, lamp, trial.reflectances, WHITE_LEVEL)?;
+        let sensor = Sensor { shot_noise: trial.noise, read_noise: 0.1 * trial.noise, response: ResponseCurve::Srgb, seed: trial.seed * 64 + l as u64 };
+        let mut photo = synth::photograph(trial.truth, lamp, trial.reflectances, t, &layout, &sensor)?;
+        // What `Photo::write` with `Format::Png8` and reading back give.
+        for v in photo.pixels.iter_mut().flatten() {
+            *v = (v.clamp(0.0, 1.0) * 255.0).round() / 255.0;
+        }
+        photo.bits = 8;
+        inputs.push(PhotoInput { path: format!("photo {} (lamp {})", l + 1, l + 1).into(), lamp: lamp.clone(), exposure: t, corners: layout.corners });
+        images.push(photo);
+    }
+    Ok((inputs, images))
+}
+
+/// One trial through photographs ([`photographs`]) and the whole calibration with each of
+/// `settings` (whose chart must be the trial's) on the same photographs, against the truth
+/// under `eval`.
+pub fn run_photographed(trial: &Trial, settings: &[Settings], eval: &Spectrum) -> anyhow::Result<Vec<Errors>> {
+    let (inputs, images) = photographs(trial)?;
+    settings
+        .iter()
+        .map(|s| {
+            let cal = calibrate_images(&inputs, images.clone(), s)?;
+            errors(trial.truth, &cal.fit, &s.grid, trial.reflectances, eval)
+        })
+        .collect()
 }
 
 /// Mean ΔE00 between two cameras' colour-corrected values of `reflectances` under `lamp`:

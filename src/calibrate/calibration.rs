@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::basis::{Basis, BasisKind};
 use super::chart::{self, ChartLocation, NEUTRALS, Orientation, PatchSample};
 use super::grid::Grid;
+use super::model_selection::{self, Candidate, Selection};
 use super::photo::Photo;
 use super::response::ResponseCurve;
 use super::response_fit;
@@ -69,6 +70,10 @@ pub struct Settings {
     pub reflectances: Vec<Spectrum>,
     /// Training cameras for the `prior` basis (must not include the camera calibrated).
     pub training: Vec<Sensitivities>,
+    /// `basis: auto`: when not empty, the fit uses the candidate that predicts held-out
+    /// chart values best ([`model_selection`]) instead of `basis` and `smoothness`.
+    #[serde(default)]
+    pub candidates: Vec<Candidate>,
 }
 
 /// Why a patch value is not used.
@@ -112,19 +117,30 @@ pub struct Calibration {
     pub sensitivities: Sensitivities,
     /// The grid's wavelengths.
     pub wavelengths: Vec<f64>,
+    /// The basis fitted (the chosen one with `basis: auto`).
+    pub basis: BasisKind,
+    /// With `basis: auto`, every candidate's held-out errors and why the winner won.
+    pub selection: Option<Selection>,
 }
 
-/// Runs the calibration.
+/// Runs the calibration on the photographs' files.
 pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<Calibration> {
+    let images = photos.iter().map(|p| Photo::read(&p.path)).collect::<anyhow::Result<Vec<_>>>()?;
+    calibrate_images(photos, images, settings)
+}
+
+/// Runs the calibration on images already in memory, `images[k]` being the content of
+/// `photos[k].path` (the accuracy study photographs cameras without writing files).
+pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Settings) -> anyhow::Result<Calibration> {
     anyhow::ensure!(!photos.is_empty(), "calibration needs at least one photograph");
+    anyhow::ensure!(images.len() == photos.len(), "{} images for {} photographs", images.len(), photos.len());
     anyhow::ensure!(settings.reflectances.len() == chart::PATCHES, "the chart needs {} reflectances, got {}", chart::PATCHES, settings.reflectances.len());
     for (k, p) in photos.iter().enumerate() {
         settings.grid.check_covered(&p.lamp, &format!("the lamp of photograph {} ({})", k + 1, p.path.display()))?;
     }
     // Code values of every patch's pixels, then the response, then linear statistics.
     let mut located = Vec::new();
-    for p in photos {
-        let photo = Photo::read(&p.path)?;
+    for (p, photo) in photos.iter().zip(images) {
         let location = ChartLocation::new(p.corners, photo.width, photo.height).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
         let codes = location.pixels(&photo, |v, _| v as f64).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
         located.push((photo, codes));
@@ -169,11 +185,18 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
         });
     }
     let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| settings.grid.sample(r)).collect();
-    let basis = Basis::new(&settings.basis, &settings.grid, &settings.training)?;
-    let fit = sensitivity_fit::fit(&settings.grid, &reflectances, &observations, &basis, &settings.smoothness)?;
+    let (kind, smoothness, selection) = if settings.candidates.is_empty() {
+        (settings.basis.clone(), settings.smoothness.clone(), None)
+    } else {
+        let selection = model_selection::select(&settings.grid, &reflectances, &observations, &settings.training, &settings.candidates)?;
+        let Candidate { basis, smoothness } = selection.scores[selection.chosen].candidate.clone();
+        (basis, smoothness, Some(selection))
+    };
+    let basis = Basis::new(&kind, &settings.grid, &settings.training)?;
+    let fit = sensitivity_fit::fit(&settings.grid, &reflectances, &observations, &basis, &smoothness)?;
     let curve = |c: usize| settings.grid.to_spectrum(fit.channels[c].curve.clone());
     let sensitivities = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
-    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec() })
+    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), basis: kind, selection })
 }
 
 /// The neutral row must be where the corners say; anything else is reported, not fitted.
@@ -272,6 +295,7 @@ mod tests {
             response,
             reflectances: chart(),
             training: Vec::new(),
+            candidates: Vec::new(),
         }
     }
 

@@ -7,13 +7,16 @@ pub mod calibration;
 pub mod cameras;
 pub mod chart;
 pub mod colour_matrix;
+pub mod families;
 pub mod grid;
 pub mod homography;
+pub mod model_selection;
 pub mod photo;
 pub mod qp;
 pub mod response;
 pub mod response_fit;
 pub mod sensitivity_fit;
 pub mod synth;
+pub mod synthetic_cameras;
 #[cfg(test)]
 mod testdata;

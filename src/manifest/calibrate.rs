@@ -39,6 +39,7 @@ use super::check::{Check, CheckCx};
 use super::reads::Reads;
 use crate::calibrate::basis::{Basis, BasisKind};
 use crate::calibrate::grid::Grid;
+use crate::calibrate::model_selection::{Candidate, default_candidates};
 use crate::calibrate::photo::Format;
 use crate::calibrate::response::ResponseCurve;
 use crate::spectrum::{ChartSet, Sensitivities};
@@ -175,6 +176,17 @@ pub enum BasisSpec {
         #[serde(default)]
         exclude: Vec<String>,
     },
+    /// The basis chosen by the data (`calibrate::model_selection`): nine boxes, eight
+    /// Gaussians, fine 10 nm with cross-validated smoothness and, with `cameras`, the prior
+    /// with 2 and 5 components, each fitted and scored by held-out prediction.
+    Auto {
+        /// A directory of camera CSVs for the prior candidates (none: no prior candidates).
+        #[serde(default)]
+        cameras: Option<Spanned<String>>,
+        /// File names in it to leave out.
+        #[serde(default)]
+        exclude: Vec<String>,
+    },
 }
 
 /// The `response:` entry of `calibrate:`.
@@ -274,6 +286,28 @@ pub struct AccuracySection {
     /// Solve grid, as in `calibrate:`.
     #[serde(default)]
     pub wavelengths: Option<Spanned<[f64; 3]>>,
+    /// The evaluations that do not flatter (issue 14): photographed cameras with their
+    /// family left out of the prior, and synthetic cameras unlike any measured one.
+    #[serde(default)]
+    pub photographed: Option<PhotographedSpec>,
+}
+
+/// `calibration_accuracy.photographed:`: every camera photographed as the `photograph` stage
+/// does (8-bit sRGB, perspective) and calibrated with the section's bases, for two sets:
+/// each camera of `cameras` with its family (same maker, or curves within 5 %) left out of
+/// the prior, and the synthetic out-of-family cameras of `calibrate::synthetic_cameras`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhotographedSpec {
+    /// Shot noise σ at full scale (read noise is a tenth of it); 0.005 by default.
+    #[serde(default = "default_photographed_noise")]
+    pub noise: f64,
+    /// Lamps (names in `spectra:`), one photograph per lamp.
+    pub lamps: Vec<Spanned<String>>,
+}
+
+fn default_photographed_noise() -> f64 {
+    0.005
 }
 
 /// Most samples of a solve grid: the fit's matrices grow with their square, and 10,000
@@ -304,20 +338,34 @@ impl ResponseSpec {
 }
 
 impl BasisSpec {
-    /// The basis kind this entry asks for.
-    pub fn kind(&self) -> BasisKind {
+    /// The basis kind this entry asks for; `None` for `auto`, whose candidates are
+    /// [`Self::candidates`].
+    pub fn kind(&self) -> Option<BasisKind> {
         match self {
-            BasisSpec::Boxes { n } => BasisKind::Boxes { n: *n },
-            BasisSpec::Gaussian { n } => BasisKind::Gaussian { n: *n },
-            BasisSpec::Fine { step_nm } => BasisKind::Fine { step_nm: *step_nm },
-            BasisSpec::Prior { components, .. } => BasisKind::Prior { components: *components },
+            BasisSpec::Boxes { n } => Some(BasisKind::Boxes { n: *n }),
+            BasisSpec::Gaussian { n } => Some(BasisKind::Gaussian { n: *n }),
+            BasisSpec::Fine { step_nm } => Some(BasisKind::Fine { step_nm: *step_nm }),
+            BasisSpec::Prior { components, .. } => Some(BasisKind::Prior { components: *components }),
+            BasisSpec::Auto { .. } => None,
         }
     }
 
-    /// The prior's training cameras (none for the other kinds): every camera CSV of its
-    /// directory but the excluded, read.
+    /// The candidates `auto` chooses among with `training` cameras; none for a fixed basis.
+    pub fn candidates(&self, training: usize) -> Vec<Candidate> {
+        match self {
+            BasisSpec::Auto { .. } => default_candidates(training),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The prior's training cameras (none for the other kinds, and for `auto` without
+    /// `cameras`): every camera CSV of its directory but the excluded, read.
     pub fn training(&self, reads: &mut Reads) -> Result<Vec<Sensitivities>, String> {
-        let BasisSpec::Prior { cameras, exclude, .. } = self else { return Ok(Vec::new()) };
+        let (cameras, exclude) = match self {
+            BasisSpec::Prior { cameras, exclude, .. } => (cameras, exclude),
+            BasisSpec::Auto { cameras: Some(cameras), exclude } => (cameras, exclude),
+            _ => return Ok(Vec::new()),
+        };
         let files = reads.camera_files(&cameras.value)?;
         if let Some(e) = exclude.iter().find(|e| !files.iter().any(|f| f.file_name().is_some_and(|n| n.to_string_lossy() == **e))) {
             return Err(format!("`exclude` names {e:?}, which is not a camera file of {}", cameras.value));
@@ -388,7 +436,13 @@ impl CalibrateSection {
             }
         };
         if let (Some(grid), Some(training)) = (&grid, &training) {
-            check_basis(cx, "calibrate.basis", &self.basis.kind(), grid, training);
+            let kinds = match self.basis.kind() {
+                Some(kind) => vec![kind],
+                None => self.basis.candidates(training.len()).into_iter().map(|c| c.basis).collect(),
+            };
+            for kind in &kinds {
+                check_basis(cx, "calibrate.basis", kind, grid, training);
+            }
         }
         match &self.response {
             ResponseModeSpec::Given(r) => {
@@ -476,6 +530,17 @@ impl Check for AccuracySection {
             }
         }
         cx.spectrum_ref(&self.evaluate);
+        if let Some(ph) = &self.photographed {
+            cx.non_negative("calibration_accuracy.photographed.noise", ph.noise);
+            cx.not_empty("calibration_accuracy.photographed.lamps", &ph.lamps, "one lamp at least");
+            for name in &ph.lamps {
+                if cx.spectrum_ref(name)
+                    && let Some(grid) = &grid
+                {
+                    check_covered(cx, name, grid, "calibration_accuracy.photographed: the lamp");
+                }
+            }
+        }
         cx.not_empty("calibration_accuracy.bases", &self.bases, "one basis at least");
         if let (Some(grid), Some(cameras)) = (&grid, &cameras) {
             // Each camera in turn is left out of the prior: any other set has as many.

@@ -15,6 +15,7 @@ use crate::calibrate::accuracy::{default_smoothness, scaled_rel_error};
 use crate::calibrate::basis::BasisKind;
 use crate::calibrate::calibration::{self, Calibration, Flag, PhotoInput, ResponseMode, Settings};
 use crate::calibrate::chart::NEUTRALS;
+use crate::calibrate::model_selection::Selection;
 use crate::calibrate::sensitivity_fit::predict;
 use crate::manifest::calibrate::{PhotoSource, ResponseModeSpec, solve_grid};
 use crate::plot::{Axis, Colour, Mark, Plot, Series};
@@ -88,7 +89,8 @@ impl Stage for Calibrate {
         // 3: `fit.json` names photographs as given, not by where they were read.
         // 4: the patch plot names its points by lamp and marks each photo by its own shape;
         // no table of headers only when no patch value was left out.
-        4
+        // 5: `basis: auto` and its table of candidates.
+        5
     }
 
     fn params(&self) -> serde_json::Value {
@@ -115,7 +117,7 @@ impl Stage for Calibrate {
             .collect::<anyhow::Result<Vec<_>>>()?;
         let reference = self.params.reference.as_ref().map(|r| std::array::from_fn(|c| scaled_rel_error(&cal.fit.channels[c].curve, &grid.sample(&r.channels[c]))));
         ctx.write_json("sensitivities.json", &cal.sensitivities)?;
-        ctx.write_json("fit.json", &FitRecord { basis: &self.params.settings.basis, calibration: &cal, input_hashes, reference_curve_rel_rmse: reference })?;
+        ctx.write_json("fit.json", &FitRecord { basis: &cal.basis, calibration: &cal, input_hashes, reference_curve_rel_rmse: reference })?;
         let mut csv = String::from("wavelength_nm,r,g,b,r_sigma,g_sigma,b_sigma\n");
         for (i, l) in grid.wavelengths().iter().enumerate() {
             let ch = &cal.fit.channels;
@@ -242,6 +244,24 @@ fn html(cal: &Calibration, reference: Option<[f64; 3]>) -> String {
         h.extend(left_out);
         h.push_str("</table>\n");
     }
+    if let Some(sel) = &cal.selection {
+        h.push_str(&selection_html(sel));
+    }
+    h
+}
+
+/// `basis: auto`'s table: every candidate's held-out errors, the winner marked, and why.
+fn selection_html(sel: &Selection) -> String {
+    let percent = |v: Option<f64>| v.map_or("–".into(), |v| format!("{:.2}", 100.0 * v));
+    let mut h = format!(
+        "<table class=\"calibration-selection\">\n<caption>Basis chosen by the data: {}</caption>\n<tr><th>candidate</th><th>left-out patches %</th><th>left-out lamp %</th><th>score %</th><th></th></tr>\n",
+        sel.why
+    );
+    for (i, s) in sel.scores.iter().enumerate() {
+        let note = if i == sel.chosen { "chosen".to_string() } else { s.failure.clone().unwrap_or_default() };
+        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{note}</td></tr>", s.label, percent(s.patches), percent(s.lamps), percent(s.score.is_finite().then_some(s.score)));
+    }
+    h.push_str("</table>\n");
     h
 }
 
@@ -261,15 +281,18 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let manifest = p.manifest;
     let Some(s) = &manifest.calibrate else { return Ok(()) };
     let grid = solve_grid(s.wavelengths.as_ref()).map_err(anyhow::Error::msg)?;
-    let kind = s.basis.kind();
     let training = s.basis.training(p.reads()).map_err(anyhow::Error::msg)?;
+    let candidates = s.basis.candidates(training.len());
+    // With `auto` the fit's basis is chosen among the candidates; the first stands here.
+    let kind = s.basis.kind().unwrap_or_else(|| candidates[0].basis.clone());
     let response = match &s.response {
         ResponseModeSpec::Given(r) => ResponseMode::Given(r.curve()),
         ResponseModeSpec::Greys { order, per_channel } => ResponseMode::Greys { order: *order, per_channel: *per_channel },
         ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
     };
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
-    let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(), training };
+    let reflectances = s.chart.patches().iter().map(|p| p.reflectance.clone()).collect();
+    let settings = Settings { grid, basis: kind, smoothness, response, reflectances, training, candidates };
     let reference = match &s.reference_camera {
         Some(f) => Some(Sensitivities::read_csv(&p.resolve(&f.value)).map_err(located(f, "calibrate: reference_camera"))?),
         None => None,
@@ -317,7 +340,45 @@ pub(crate) mod tests {
     #[test]
     fn the_calibration_experiment_photographs_and_calibrates() {
         let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration.yaml")).unwrap();
-        let builder = plan_yaml(&yaml).unwrap();
+        let (out, ctx) = photograph_and_calibrate(&yaml);
+        for c in ["red", "green", "blue"] {
+            let e = ctx.meta()[&format!("curve_rel_rmse_{c}")].as_f64().unwrap();
+            assert!(e < 0.15, "{c}: curve relRMSE {e}");
+        }
+        let csv = std::fs::read_to_string(out.path().join("curves.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 33);
+        let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
+        assert_eq!(fit["input_hashes"].as_array().unwrap().len(), 2);
+        // Photographs are named as the photograph stage names them, not by where they were read.
+        assert_eq!((&fit["calibration"]["photos"][0]["file"], &fit["input_hashes"][0][0]), (&"photo_A_+0ev.png".into(), &"photo_A_+0ev.png".into()), "{}", fit["input_hashes"]);
+        for f in ["curves.svg", "patches.svg", "residuals.svg", "response.svg", "calibration.html"] {
+            assert!(out.path().join("report").join(f).is_file(), "{f}");
+        }
+    }
+
+    /// `basis: auto` fits every candidate, records their held-out errors in `fit.json` and
+    /// the table in the report, and fits the winner.
+    #[test]
+    fn basis_auto_chooses_among_the_candidates_and_says_why() {
+        let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration.yaml")).unwrap();
+        let auto = yaml.replace("basis: {prior: {components: 2,", "basis: {auto: {");
+        assert_ne!(auto, yaml);
+        let (out, _) = photograph_and_calibrate(&auto);
+        let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
+        let selection = &fit["calibration"]["selection"];
+        let scores = selection["scores"].as_array().unwrap();
+        assert_eq!(scores.len(), 5, "{selection}");
+        assert!(scores.iter().all(|s| s["lamps"].as_f64().is_some_and(|l| l > 0.0)), "{selection}");
+        let chosen = &scores[selection["chosen"].as_u64().unwrap() as usize];
+        assert_eq!(fit["basis"], chosen["candidate"]["basis"]);
+        let html = std::fs::read_to_string(out.path().join("report/calibration.html")).unwrap();
+        assert!(html.contains("Basis chosen by the data") && html.contains("chosen"), "{html}");
+    }
+
+    /// Plans `yaml`, runs its `photograph` and `calibrate` stages, and returns the
+    /// calibration's output directory and context.
+    fn photograph_and_calibrate(yaml: &str) -> (tempfile::TempDir, StageContext) {
+        let builder = plan_yaml(yaml).unwrap();
         let nodes = builder.nodes();
         let kinds: Vec<&str> = nodes.iter().map(|n| n.stage.kind()).collect();
         assert_eq!(kinds, ["photograph", "calibrate"]);
@@ -333,19 +394,7 @@ pub(crate) mod tests {
         nodes[1].stage.run(&mut ctx).unwrap();
         let cam: crate::spectrum::Sensitivities = serde_json::from_slice(&std::fs::read(out.path().join("sensitivities.json")).unwrap()).unwrap();
         assert_eq!(cam.channels[1].range(), (400.0, 720.0));
-        for c in ["red", "green", "blue"] {
-            let e = ctx.meta()[&format!("curve_rel_rmse_{c}")].as_f64().unwrap();
-            assert!(e < 0.15, "{c}: curve relRMSE {e}");
-        }
-        let csv = std::fs::read_to_string(out.path().join("curves.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 1 + 33);
-        let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
-        assert_eq!(fit["input_hashes"].as_array().unwrap().len(), 2);
-        // Photographs are named as the photograph stage names them, not by where they were read.
-        assert_eq!((&fit["calibration"]["photos"][0]["file"], &fit["input_hashes"][0][0]), (&"photo_A_+0ev.png".into(), &"photo_A_+0ev.png".into()), "{}", fit["input_hashes"]);
-        for f in ["curves.svg", "patches.svg", "residuals.svg", "response.svg", "calibration.html"] {
-            assert!(out.path().join("report").join(f).is_file(), "{f}");
-        }
+        (out, ctx)
     }
 
     /// The diagnostics of `yaml` loaded as a manifest in `experiments/`.

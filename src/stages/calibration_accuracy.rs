@@ -12,7 +12,10 @@ use serde::{Deserialize, Serialize};
 use super::{Planner, error_at, located};
 use crate::calibrate::accuracy::{self, Errors, Trial, default_smoothness};
 use crate::calibrate::basis::{Basis, BasisKind};
+use crate::calibrate::calibration::{ResponseMode, Settings};
 use crate::calibrate::grid::Grid;
+use crate::calibrate::response::ResponseCurve;
+use crate::calibrate::{families, model_selection, synthetic_cameras};
 use crate::manifest::calibrate::solve_grid;
 use crate::plot::{Axis, Colour, Mark, Plot, Series};
 use crate::progress::Progress;
@@ -36,6 +39,26 @@ pub struct AccuracyParams {
     pub evaluate: (String, Spectrum),
     /// The solve grid.
     pub grid: Grid,
+    /// The photographed evaluations, if asked for.
+    pub photographed: Option<PhotographedParams>,
+}
+
+/// The photographed evaluations' noise and lamps.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PhotographedParams {
+    /// Shot noise σ at full scale.
+    pub noise: f64,
+    /// `(names joined by +, spectra)`.
+    pub lamps: (String, Vec<Spectrum>),
+}
+
+/// The two photographed evaluations' trials (every camera × basis).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Photographed {
+    /// Each camera of the directory with its family left out of the prior.
+    pub family_left_out: Vec<TrialRow>,
+    /// The synthetic out-of-family cameras, the prior trained on every camera.
+    pub out_of_family: Vec<TrialRow>,
 }
 
 /// One trial.
@@ -83,12 +106,7 @@ pub struct CalibrationAccuracy {
 }
 
 fn basis_label(b: &BasisKind) -> String {
-    match b {
-        BasisKind::Boxes { n } => format!("{n} boxes"),
-        BasisKind::Gaussian { n } => format!("{n} gaussians"),
-        BasisKind::Fine { step_nm } => format!("fine {step_nm} nm + CV"),
-        BasisKind::Prior { components } => format!("prior mean+{components}"),
-    }
+    model_selection::label(b, &default_smoothness(b))
 }
 
 impl CalibrationAccuracy {
@@ -122,6 +140,49 @@ impl CalibrationAccuracy {
         }
         Ok(all)
     }
+
+    /// The photographed evaluations, counted off on `progress` as cameras.
+    fn photographed(&self, ph: &PhotographedParams, progress: &Progress) -> anyhow::Result<Photographed> {
+        let p = &self.params;
+        let synthetic = synthetic_cameras::cameras();
+        progress.set_length((p.cameras.len() + synthetic.len()) as u64, "photographed cameras");
+        let everyone: Vec<Sensitivities> = p.cameras.iter().map(|c| c.1.clone()).collect();
+        // Camera k of the directory (k < n) trains on all but its family; a synthetic one on all.
+        let n = p.cameras.len();
+        let rows = |k: usize, name: &str, truth: &Sensitivities| -> anyhow::Result<Vec<TrialRow>> {
+            let training: Vec<Sensitivities> = if k < n {
+                let family = families::family(k, &p.cameras, &p.grid);
+                everyone.iter().zip(&family).filter(|(_, f)| !**f).map(|(c, _)| c.clone()).collect()
+            } else {
+                everyone.clone()
+            };
+            let settings: Vec<Settings> = p
+                .bases
+                .iter()
+                .map(|kind| Settings {
+                    grid: p.grid.clone(),
+                    basis: kind.clone(),
+                    smoothness: default_smoothness(kind),
+                    response: ResponseMode::Given(ResponseCurve::Srgb),
+                    reflectances: p.reflectances.clone(),
+                    training: training.clone(),
+                    candidates: Vec::new(),
+                })
+                .collect();
+            let trial = Trial { truth, lamps: &ph.lamps.1, reflectances: &p.reflectances, noise: ph.noise, seed: 1_000_000 + k as u64 };
+            let errors = accuracy::run_photographed(&trial, &settings, &p.evaluate.1).with_context(|| format!("{name}, photographed"))?;
+            progress.inc(1);
+            let row = |(kind, errors)| TrialRow { camera: name.to_string(), basis: basis_label(kind), lamps: ph.lamps.0.clone(), noise: ph.noise, errors };
+            Ok(p.bases.iter().zip(errors).map(row).collect())
+        };
+        let all: Vec<(&String, &Sensitivities)> = p.cameras.iter().chain(&synthetic).map(|(n, c)| (n, c)).collect();
+        let per_camera: Vec<anyhow::Result<Vec<TrialRow>>> = all.par_iter().enumerate().map(|(k, (name, truth))| rows(k, name, truth)).collect();
+        let mut out = Photographed { family_left_out: Vec::new(), out_of_family: Vec::new() };
+        for (k, r) in per_camera.into_iter().enumerate() {
+            if k < n { &mut out.family_left_out } else { &mut out.out_of_family }.extend(r?);
+        }
+        Ok(out)
+    }
 }
 
 /// Means over cameras, in the order bases × lamp sets × noise.
@@ -153,19 +214,52 @@ fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
         .collect()
 }
 
-fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
+/// A table of summary rows under `caption`, each mean marked ✓ (meets its target: curve
+/// ≤ 10 % per channel, prediction ≤ 1.5 %) or ✗.
+fn html_table(caption: &str, rows: &[SummaryRow]) -> String {
     let mut h = format!(
-        "<table class=\"calibration-accuracy\">\n<caption>Leave-one-camera-out over {cameras} cameras: mean curve relRMSE (per-channel scale), prediction error and ΔE00 under {evaluate}; targets ≤ 10% per channel and ≤ 1.5%</caption>\n<tr><th>basis</th><th>lamps</th><th>noise %</th><th>curve R %</th><th>curve G %</th><th>curve B %</th><th>prediction %</th><th>ΔE00</th><th>meeting targets</th></tr>\n"
+        "<table class=\"calibration-accuracy\">\n<caption>{caption}</caption>\n<tr><th>basis</th><th>lamps</th><th>noise %</th><th>curve R %</th><th>curve G %</th><th>curve B %</th><th>prediction %</th><th>ΔE00</th><th>meeting targets</th></tr>\n"
     );
+    let marked = |value: f64, target: f64, digits: usize| {
+        let (class, mark) = if value <= target { ("meets", "✓") } else { ("misses", "✗") };
+        format!("<td class=\"{class}\">{value:.digits$} {mark}</td>")
+    };
     for r in rows {
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{:.1}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td></tr>",
-            r.basis, r.lamps, r.noise_percent, r.curve_r, r.curve_g, r.curve_b, r.prediction, r.delta_e00, r.meeting_targets
+            "<tr><td>{}</td><td>{}</td><td>{}</td>{}{}{}{}<td>{:.2}</td><td>{}</td></tr>",
+            r.basis,
+            r.lamps,
+            r.noise_percent,
+            marked(r.curve_r, 10.0, 1),
+            marked(r.curve_g, 10.0, 1),
+            marked(r.curve_b, 10.0, 1),
+            marked(r.prediction, 1.5, 2),
+            r.delta_e00,
+            r.meeting_targets
         );
     }
     h.push_str("</table>\n");
     h
+}
+
+fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
+    let caption = format!(
+        "Leave-one-camera-out over {cameras} cameras: mean curve relRMSE (per-channel scale), prediction error and ΔE00 under {evaluate}; targets ≤ 10% per channel and ≤ 1.5% (✓ met, ✗ missed)"
+    );
+    html_table(&caption, rows)
+}
+
+/// The photographed evaluations' tables: family left out, then synthetic out-of-family.
+fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, noise: f64) -> String {
+    let percent = 100.0 * noise;
+    let how = format!(
+        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise), calibrated with the sRGB curve given; errors under {evaluate}, targets ≤ 10% per channel and ≤ 1.5%"
+    );
+    let cameras = |rows: &[SummaryRow]| rows.first().map_or("0".into(), |r| r.meeting_targets.rsplit('/').next().unwrap_or("0").to_string());
+    let kinds = "layered sensor, phone, machine vision with IR tail, peaks ±20 nm, secondary lobes";
+    html_table(&format!("Family left out of the prior (same maker, or curves within 5%) over {} cameras, {how}", cameras(family)), family)
+        + &html_table(&format!("Synthetic out-of-family cameras ({}: {kinds}), prior on every camera, {how}", cameras(synthetic)), synthetic)
 }
 
 impl Stage for CalibrationAccuracy {
@@ -175,7 +269,8 @@ impl Stage for CalibrationAccuracy {
 
     fn version(&self) -> u32 {
         // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
-        2
+        // 3: targets marked in the tables; the photographed evaluations.
+        3
     }
 
     fn params(&self) -> serde_json::Value {
@@ -188,7 +283,15 @@ impl Stage for CalibrationAccuracy {
         ctx.write_json("trials.json", &trials)?;
         let report = ctx.report_dir()?;
         ctx.write_json("report/calibration_accuracy.json", &rows)?;
-        std::fs::write(report.join("calibration_accuracy.html"), html(&rows, &self.params.evaluate.0, self.params.cameras.len())).context("writing report/calibration_accuracy.html")?;
+        let mut page = html(&rows, &self.params.evaluate.0, self.params.cameras.len());
+        if let Some(ph) = &self.params.photographed {
+            let photographed = self.photographed(ph, ctx.progress())?;
+            ctx.write_json("photographed_trials.json", &photographed)?;
+            let (family, synthetic) = (summarise(&photographed.family_left_out), summarise(&photographed.out_of_family));
+            ctx.write_json("report/calibration_accuracy_photographed.json", &serde_json::json!({"family_left_out": family, "out_of_family": synthetic}))?;
+            page += &html_photographed(&family, &synthetic, &self.params.evaluate.0, ph.noise);
+        }
+        std::fs::write(report.join("calibration_accuracy.html"), page).context("writing report/calibration_accuracy.html")?;
         // Mean curve error (mean of channels) against noise: one line per basis and lamp set.
         let mut series: Vec<Series> = Vec::new();
         for r in &rows {
@@ -208,6 +311,12 @@ impl Stage for CalibrationAccuracy {
     }
 }
 
+/// `(names joined by +, spectra)` of the lamps `set`.
+fn lamp_set(p: &mut Planner, set: &[serde_saphyr::Spanned<String>]) -> anyhow::Result<(String, Vec<Spectrum>)> {
+    let spectra = set.iter().map(|name| p.spectrum(&name.value).map_err(located(name, "calibration_accuracy: lamp"))).collect::<anyhow::Result<Vec<_>>>()?;
+    Ok((set.iter().map(|n| n.value.as_str()).collect::<Vec<_>>().join("+"), spectra))
+}
+
 /// Plans the study if the manifest has a `calibration_accuracy:` section (whose checks,
 /// `manifest::calibrate`, ensured the cameras, grid, lamps and bases are usable).
 pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
@@ -216,15 +325,12 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let files = p.reads().camera_files(&s.cameras.value).map_err(|e| error_at(s.cameras.referenced, format!("calibration_accuracy: cameras: {e}")))?;
     let cameras = files.iter().map(|f| Ok((f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), Sensitivities::read_csv(f)?))).collect::<anyhow::Result<Vec<_>>>().map_err(located(&s.cameras, "calibration_accuracy: cameras"))?;
     let grid = solve_grid(s.wavelengths.as_ref()).map_err(anyhow::Error::msg)?;
-    let mut lamp_sets = Vec::new();
-    for set in &s.lamp_sets {
-        let mut spectra = Vec::new();
-        for name in set {
-            spectra.push(p.spectrum(&name.value).map_err(located(name, "calibration_accuracy: lamp"))?);
-        }
-        lamp_sets.push((set.iter().map(|n| n.value.as_str()).collect::<Vec<_>>().join("+"), spectra));
-    }
+    let lamp_sets = s.lamp_sets.iter().map(|set| lamp_set(p, set)).collect::<anyhow::Result<Vec<_>>>()?;
     let evaluate = (s.evaluate.value.clone(), p.spectrum(&s.evaluate.value).map_err(located(&s.evaluate, "calibration_accuracy: evaluate"))?);
+    let photographed = match &s.photographed {
+        Some(ph) => Some(PhotographedParams { noise: ph.noise, lamps: lamp_set(p, &ph.lamps)? }),
+        None => None,
+    };
     let params = AccuracyParams {
         cameras,
         reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(),
@@ -233,6 +339,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         lamp_sets,
         evaluate,
         grid,
+        photographed,
     };
     p.add("calibration_accuracy", Box::new(CalibrationAccuracy { params }), vec![]);
     Ok(())
@@ -250,10 +357,13 @@ mod tests {
         let node = builder.nodes().iter().find(|n| n.stage.kind() == "calibration_accuracy").unwrap();
         let mut params: AccuracyParams = serde_json::from_value(node.stage.params()).unwrap();
         assert_eq!((params.cameras.len(), params.noise.len(), params.bases.len(), params.lamp_sets.len()), (40, 3, 4, 2));
-        // Run a small version: three cameras, two bases, one noise level.
-        params.cameras.truncate(3);
+        // Run a small version: three cameras of three makers (so each family leaves two
+        // cameras for the prior), two bases, one noise level.
+        let keep = ["rawtoaces_canon_eos_5d.csv", "rawtoaces_nikon_d70.csv", "rawtoaces_sony_ilce_9.csv"];
+        params.cameras.retain(|c| keep.contains(&c.0.as_str()));
         params.bases = vec![BasisKind::Boxes { n: 9 }, BasisKind::Prior { components: 1 }];
         params.noise = vec![0.005];
+        assert_eq!(params.photographed.as_ref().map(|p| (p.noise, p.lamps.0.as_str())), Some((0.005, "A+D65")));
         let dir = tempfile::tempdir().unwrap();
         let mut ctx = StageContext::new(Default::default(), dir.path().to_path_buf(), Progress::hidden());
         CalibrationAccuracy { params }.run(&mut ctx).unwrap();
@@ -261,8 +371,13 @@ mod tests {
         assert_eq!(rows.len(), 2 * 2);
         assert!(rows.iter().all(|r| r.curve_g > 0.0 && r.prediction > 0.0 && r.delta_e00 > 0.0 && r.meeting_targets.ends_with("/3")), "{rows:?}");
         let html = std::fs::read_to_string(dir.path().join("report/calibration_accuracy.html")).unwrap();
-        assert_eq!(html.matches("<tr>").count(), 1 + 4);
         assert!(std::fs::read_to_string(dir.path().join("report/calibration_accuracy.svg")).unwrap().contains("9 boxes, A+D65"));
+        // Both photographed evaluations, one row per basis each, targets marked.
+        let photographed: Photographed = serde_json::from_slice(&std::fs::read(dir.path().join("photographed_trials.json")).unwrap()).unwrap();
+        assert_eq!((photographed.family_left_out.len(), photographed.out_of_family.len()), (3 * 2, synthetic_cameras::cameras().len() * 2));
+        assert!(html.contains("Family left out of the prior") && html.contains("Synthetic out-of-family cameras (6:"), "{html}");
+        assert_eq!(html.matches("<tr>").count(), (1 + 4) + 2 * (1 + 2));
+        assert!(html.contains('✓') || html.contains('✗'));
     }
 
     #[test]
