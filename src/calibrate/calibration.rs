@@ -7,9 +7,12 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use super::basis::{Basis, BasisKind};
+use super::bracket::{self, Dropped};
 use super::chart::{self, ChartLocation, NEUTRALS, Orientation, PatchSample};
 use super::grid::Grid;
+use super::mosaic::{self, Pattern};
 use super::photo::Photo;
+use super::refine::{self, Placement};
 use super::response::ResponseCurve;
 use super::response_fit;
 use super::sensitivity_fit::{self, Observation, SensitivityFit, Smoothness};
@@ -52,6 +55,10 @@ pub struct PhotoInput {
     pub exposure: f64,
     /// The patch grid's corners in pixels (order as in [`chart`]).
     pub corners: [[f64; 2]; 4],
+    /// The Bayer pattern of a raw mosaic saved as a one-channel image, demosaiced when read
+    /// ([`mosaic`]); `None` for a colour image.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mosaic: Option<Pattern>,
 }
 
 /// Everything the calibration needs beside the photographs.
@@ -96,6 +103,10 @@ pub struct PhotoPatches {
     pub flags: Vec<[Flag; 3]>,
     /// The relative exposure given.
     pub exposure: f64,
+    /// The corners the patches were sampled at, when the given ones were off the patch grid
+    /// and refined ([`refine`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refined_corners: Option<[[f64; 2]; 4]>,
 }
 
 /// The result.
@@ -112,6 +123,9 @@ pub struct Calibration {
     pub sensitivities: Sensitivities,
     /// The grid's wavelengths.
     pub wavelengths: Vec<f64>,
+    /// Photographs left out as too dark or clipped ([`bracket`]); `photos` holds the others.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dropped: Vec<Dropped>,
 }
 
 /// Runs the calibration.
@@ -124,10 +138,23 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
     // Code values of every patch's pixels, then the response, then linear statistics.
     let mut located = Vec::new();
     for p in photos {
-        let photo = Photo::read(&p.path)?;
-        let location = ChartLocation::new(p.corners, photo.width, photo.height).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
-        let codes = location.pixels(&photo, |v, _| v as f64).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
-        located.push((photo, codes));
+        let photo = mosaic::prepare(Photo::read(&p.path)?, p.mosaic).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
+        let at = |e: anyhow::Error| anyhow::anyhow!("{}: {e}", p.path.display());
+        let (corners, refined) = match refine::place(&photo, p.corners).map_err(at)? {
+            Placement::AsGiven => (p.corners, None),
+            Placement::Refined { corners, spread } => {
+                let r = |c: [[f64; 2]; 4]| c.map(|[x, y]| [(10.0 * x).round() / 10.0, (10.0 * y).round() / 10.0]);
+                tracing::warn!(
+                    "{}: {spread} of the 24 patches varied far more than the image noise at the corners given (on the board's edge?);                      refined to the patch grid at {:?} (put these in the manifest)",
+                    p.path.display(),
+                    r(corners)
+                );
+                (corners, Some(corners))
+            }
+        };
+        let location = ChartLocation::new(corners, photo.width, photo.height).map_err(at)?;
+        let codes = location.pixels(&photo, |v, _| v as f64).map_err(at)?;
+        located.push((photo, codes, refined));
     }
     // Clipping in code units: half a code below the largest code of an integer file; for
     // float EXR the saturation of a linear response, if one is given.
@@ -136,11 +163,16 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
         (None, ResponseMode::Given(ResponseCurve::Linear { saturation, .. })) => *saturation,
         (None, _) => f64::INFINITY,
     };
-    let code_means: Vec<Vec<PatchSample>> = located.iter().map(|(photo, px)| px.iter().map(|v| chart::summarise(v, code_clip(photo))).collect()).collect();
-    let response = find_response(photos, settings, &code_means)?;
+    let code_means: Vec<Vec<PatchSample>> = located.iter().map(|(photo, px, _)| px.iter().map(|v| chart::summarise(v, code_clip(photo))).collect()).collect();
+    let dropped = drop_unusable(photos, &located, &code_means, &settings.response)?;
+    let keep = |k: &usize| !dropped.iter().any(|d| d.index == *k);
+    let photos: Vec<PhotoInput> = photos.iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, p)| p.clone()).collect();
+    let located: Vec<_> = located.into_iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, l)| l).collect();
+    let code_means: Vec<_> = code_means.into_iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, c)| c).collect();
+    let response = find_response(&photos, settings, &code_means)?;
     let mut out = Vec::new();
     let mut observations = Vec::new();
-    for ((p, (_, codes)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
+    for ((p, (_, codes, refined_corners)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
         let linear: Vec<PatchSample> = codes
             .iter()
             .zip(code_stats)
@@ -166,6 +198,7 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
             linear,
             flags,
             exposure: p.exposure,
+            refined_corners: *refined_corners,
         });
     }
     let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| settings.grid.sample(r)).collect();
@@ -173,7 +206,36 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
     let fit = sensitivity_fit::fit(&settings.grid, &reflectances, &observations, &basis, &settings.smoothness)?;
     let curve = |c: usize| settings.grid.to_spectrum(fit.channels[c].curve.clone());
     let sensitivities = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
-    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec() })
+    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), dropped })
+}
+
+/// The frames too dark or clipped to use ([`bracket`]), each with a warning; an error when
+/// too few would remain: one photograph, two for a bracket's response.
+fn drop_unusable(photos: &[PhotoInput], located: &[(Photo, Vec<Vec<[f64; 3]>>, Option<[[f64; 2]; 4]>)], codes: &[Vec<PatchSample>], response: &ResponseMode) -> anyhow::Result<Vec<Dropped>> {
+    let dropped: Vec<Dropped> = photos
+        .iter()
+        .zip(located)
+        .zip(codes)
+        .enumerate()
+        .filter_map(|(index, ((p, (photo, _, _)), c))| {
+            // A float EXR has no code floor: it is judged against its own brightest patch.
+            let (why, detail) = bracket::unusable(c, photo.max_code().map_or_else(|| c.iter().flat_map(|s| s.mean).fold(f64::MIN_POSITIVE, f64::max), f64::from))?;
+            Some(Dropped { index, file: p.path.display().to_string(), why, detail })
+        })
+        .collect();
+    let needed = if matches!(response, ResponseMode::Bracket { .. }) { 2 } else { 1 };
+    let list = || dropped.iter().map(|d| format!("{} ({:?}: {})", d.file, d.why, d.detail)).collect::<Vec<_>>().join("; ");
+    anyhow::ensure!(
+        photos.len() - dropped.len() >= needed,
+        "only {} of {} photographs can be used ({needed} needed): {}; retake them exposed so that the white patch is bright but not clipped",
+        photos.len() - dropped.len(),
+        photos.len(),
+        list()
+    );
+    for d in &dropped {
+        tracing::warn!("calibration: photograph {} dropped ({:?}): {}; the fit goes on with the others", d.file, d.why, d.detail);
+    }
+    Ok(dropped)
 }
 
 /// The neutral row must be where the corners say; anything else is reported, not fitted.
@@ -261,7 +323,7 @@ mod tests {
         let photo = synth::photograph(&cam, &lamp, &chart(), t, &layout, &sensor).unwrap();
         let path = dir.join(format!("{name}.{}", format.extension()));
         photo.write(&path, format).unwrap();
-        PhotoInput { path, lamp, exposure: t, corners: CORNERS }
+        PhotoInput { path, lamp, exposure: t, corners: CORNERS, mosaic: None }
     }
 
     fn settings(response: ResponseMode) -> Settings {
@@ -324,6 +386,77 @@ mod tests {
         let cal = calibrate(&shots, &settings(ResponseMode::Bracket { smoothness: 20.0 })).unwrap();
         let rms = cal.response[1].rms_difference(&truth);
         assert!(rms < 0.02, "bracket response RMS {rms}");
+    }
+
+    /// A Bayer mosaic saved as a grey 16-bit PNG: before, it loaded with R = G = B and was
+    /// "calibrated" into three curves from identical channels; now it is refused unless its
+    /// pattern is declared, and then calibrates like the colour photo.
+    #[test]
+    fn a_mosaic_is_refused_unless_declared_and_then_demosaiced() {
+        let dir = tempfile::tempdir().unwrap();
+        let colour = shoot(dir.path(), "colour", "D65", 0.85, ResponseCurve::Srgb, Format::Png16);
+        let raw = mosaic::mosaiced(&Photo::read(&colour.path).unwrap(), Pattern::GBRG);
+        let path = dir.path().join("mosaic.png");
+        raw.write(&path, Format::Png16).unwrap();
+        let mut photo = PhotoInput { path, ..colour.clone() };
+        let given = settings(ResponseMode::Given(ResponseCurve::Srgb));
+        let err = format!("{:#}", calibrate(std::slice::from_ref(&photo), &given).unwrap_err());
+        assert!(err.contains("mosaic.png") && err.contains("R = G = B") && err.contains("mosaic: {pattern: RGGB}"), "{err}");
+        photo.mosaic = Some(Pattern::GBRG);
+        let demosaiced = calibrate(&[photo], &given).unwrap();
+        let reference = calibrate(&[colour], &given).unwrap();
+        for (a, b) in demosaiced.photos[0].linear.iter().zip(&reference.photos[0].linear) {
+            for c in 0..3 {
+                assert!((a.mean[c] - b.mean[c]).abs() <= 0.01 * b.mean[c] + 1e-4, "{:?} vs {:?}", a.mean, b.mean);
+            }
+        }
+    }
+
+    /// One frame of a bracket far under-exposed: before, it aborted the whole calibration
+    /// with a message about the corners; now it is dropped by name and the fit goes on.
+    #[test]
+    fn a_dark_frame_in_a_bracket_is_dropped_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let truth = ResponseCurve::SCurve { gamma: 2.2, contrast: 0.4 };
+        let mut shots = Vec::new();
+        for (k, ev) in [-10.0f64, -2.0, -1.0, 0.0, 1.0, 2.0].iter().enumerate() {
+            let mut p = shoot(dir.path(), &format!("b{k}"), "D65", 0.5 * 2f64.powf(*ev), truth.clone(), Format::Png8);
+            p.exposure = 2f64.powf(*ev);
+            shots.push(p);
+        }
+        let bracket = settings(ResponseMode::Bracket { smoothness: 20.0 });
+        let cal = calibrate(&shots, &bracket).unwrap();
+        assert_eq!(cal.dropped.len(), 1, "{:?}", cal.dropped);
+        assert!(cal.dropped[0].file.ends_with("b0.png") && cal.dropped[0].why == bracket::Unusable::TooDark, "{:?}", cal.dropped);
+        assert_eq!(cal.photos.len(), 5);
+        let rms = cal.response[1].rms_difference(&truth);
+        assert!(rms < 0.02, "bracket response RMS {rms}");
+        // With one usable frame left a bracket cannot be fitted: the error names the others.
+        let err = calibrate(&[shots[0].clone(), shots[3].clone()], &bracket).unwrap_err().to_string();
+        assert!(err.contains("only 1 of 2 photographs") && err.contains("b0.png (TooDark"), "{err}");
+    }
+
+    /// Corners on the board's outer edge: before, the patches were sampled across their
+    /// borders and the fit degraded silently; now the corners are refined to the patch grid
+    /// (recorded) and the patch values are those at the right corners.
+    #[test]
+    fn corners_on_the_board_edge_are_refined_and_recorded() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = shoot(dir.path(), "edge", "D65", 0.85, ResponseCurve::Srgb, Format::Png8);
+        let h = ChartLocation::new(CORNERS, 320, 220).unwrap();
+        let h = h.homography();
+        let edge = PhotoInput { corners: [h.to_image(-0.02, -0.05), h.to_image(1.02, -0.05), h.to_image(1.02, 1.05), h.to_image(-0.02, 1.05)], ..good.clone() };
+        let given = settings(ResponseMode::Given(ResponseCurve::Srgb));
+        let refined = calibrate(&[edge], &given).unwrap();
+        let reference = calibrate(&[good], &given).unwrap();
+        assert_eq!(reference.photos[0].refined_corners, None);
+        let corners = refined.photos[0].refined_corners.expect("the corners were refined");
+        assert!(corners.iter().zip(CORNERS).all(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) < 3.0), "{corners:?}");
+        for (a, b) in refined.photos[0].linear.iter().zip(&reference.photos[0].linear) {
+            for c in 0..3 {
+                assert!((a.mean[c] - b.mean[c]).abs() <= 0.01 * b.mean[c] + 1e-3, "{:?} vs {:?}", a.mean, b.mean);
+            }
+        }
     }
 
     #[test]

@@ -3,14 +3,17 @@
 
 pub mod accuracy;
 pub mod basis;
+pub mod bracket;
 pub mod calibration;
 pub mod cameras;
 pub mod chart;
 pub mod colour_matrix;
 pub mod grid;
 pub mod homography;
+pub mod mosaic;
 pub mod photo;
 pub mod qp;
+pub mod refine;
 pub mod response;
 pub mod response_fit;
 pub mod sensitivity_fit;

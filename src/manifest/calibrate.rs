@@ -15,7 +15,8 @@
 //!   scene: {truth: {scene.materials.ball.phong.exponent: 180}, spp: 1024}   # also the scene: `super::scene_photo`
 //! calibrate:
 //!   photos: photograph             # or {files: [{file: a.png, lamp: A, exposure: 1.0, corners: [[x,y] ×4]}]}
-//!   chart: ohta
+//!                                  #   a raw mosaic saved as one channel: add mosaic: {pattern: RGGB} (BGGR, GRBG, GBRG)
+//!   chart: ohta                    # or babelcolor, or {csv: my_chart.csv}: your chart's 24 measured spectra
 //!   response: {greys: {order: 5}}  # {given: srgb} / {bracket: {smoothness: 20}}
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
 //!   smoothness: none               # cross_validated / {fixed: {tau: 1e-4}}
@@ -33,11 +34,13 @@
 //! exist and read.
 
 use serde::{Deserialize, Serialize};
-use serde_saphyr::Spanned;
+use serde_saphyr::{Location, Spanned};
 
+use super::chart::ChartSource;
 use super::check::{Check, CheckCx};
 use super::reads::Reads;
 use crate::calibrate::basis::{Basis, BasisKind};
+use crate::calibrate::cameras::{LeftOut, distance};
 use crate::calibrate::grid::Grid;
 use crate::calibrate::photo::Format;
 use crate::calibrate::response::ResponseCurve;
@@ -93,8 +96,8 @@ pub struct PhotographSection {
     /// Lamps (names in `spectra:`), one photograph (or bracket) each.
     pub lamps: Vec<Spanned<String>>,
     /// Which chart reflectances to photograph.
-    #[serde(default = "default_chart")]
-    pub chart: ChartSet,
+    #[serde(default = "default_chart_source")]
+    pub chart: ChartSource,
     /// The brightest patch value as a fraction of clipping, at 0 EV.
     #[serde(default = "default_white_level")]
     pub white_level: f64,
@@ -133,6 +136,17 @@ pub struct PhotoFile {
     pub exposure: f64,
     /// The patch grid's outer corners (pixels): by dark skin, bluish green, black, white.
     pub corners: Spanned<[[f64; 2]; 4]>,
+    /// The file is a raw Bayer mosaic saved as one channel: demosaic it (bilinear).
+    #[serde(default)]
+    pub mosaic: Option<MosaicSpec>,
+}
+
+/// The `mosaic:` entry of a photo file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MosaicSpec {
+    /// The colours of the top-left 2 × 2 cell, left to right, top to bottom.
+    pub pattern: crate::calibrate::mosaic::Pattern,
 }
 
 /// Where the calibration's photographs come from.
@@ -171,9 +185,14 @@ pub enum BasisSpec {
         components: usize,
         /// A directory of camera CSVs (relative to the manifest).
         cameras: Spanned<String>,
-        /// File names in it to leave out (the camera under test, when it is known).
+        /// File names in it to leave out by hand.
         #[serde(default)]
-        exclude: Vec<String>,
+        exclude: Vec<Spanned<String>>,
+        /// Leave out every camera within this [distance](crate::calibrate::cameras::distance)
+        /// of the photographed camera, when it is known (`photos: photograph`'s camera, or
+        /// `reference_camera`).
+        #[serde(default = "default_twin_distance")]
+        exclude_within: f64,
     },
 }
 
@@ -206,9 +225,9 @@ pub enum ResponseModeSpec {
 pub struct CalibrateSection {
     /// The photographs.
     pub photos: PhotoSource,
-    /// The chart's reflectance set.
-    #[serde(default = "default_chart")]
-    pub chart: ChartSet,
+    /// The chart's reflectances: a set, or the user's measured chart.
+    #[serde(default = "default_chart_source")]
+    pub chart: ChartSource,
     /// How to find the response curve.
     pub response: ResponseModeSpec,
     /// The sensitivity basis.
@@ -224,6 +243,12 @@ pub struct CalibrateSection {
     pub wavelengths: Option<Spanned<[f64; 3]>>,
 }
 
+fn default_twin_distance() -> f64 {
+    crate::calibrate::cameras::TWIN_DISTANCE
+}
+fn default_chart_source() -> ChartSource {
+    ChartSource::Ohta
+}
 fn default_chart() -> ChartSet {
     ChartSet::Ohta
 }
@@ -315,15 +340,54 @@ impl BasisSpec {
     }
 
     /// The prior's training cameras (none for the other kinds): every camera CSV of its
-    /// directory but the excluded, read.
-    pub fn training(&self, reads: &mut Reads) -> Result<Vec<Sensitivities>, String> {
-        let BasisSpec::Prior { cameras, exclude, .. } = self else { return Ok(Vec::new()) };
-        let files = reads.camera_files(&cameras.value)?;
-        if let Some(e) = exclude.iter().find(|e| !files.iter().any(|f| f.file_name().is_some_and(|n| n.to_string_lossy() == **e))) {
-            return Err(format!("`exclude` names {e:?}, which is not a camera file of {}", cameras.value));
+    /// directory, read, but those `exclude` names and those within `exclude_within` of
+    /// `truth` (the photographed camera, when known, with the grid the distance is measured
+    /// on). A name in `exclude` that is not a file
+    /// there is an error at the name, with the closest file name.
+    pub fn training(&self, reads: &mut Reads, truth: Option<(&Sensitivities, &Grid)>) -> Result<Training, (Option<Location>, String)> {
+        let BasisSpec::Prior { cameras, exclude, exclude_within, .. } = self else { return Ok(Training::default()) };
+        let files = reads.camera_files(&cameras.value).map_err(|e| (Some(cameras.referenced), e))?;
+        let names: Vec<String> = files.iter().map(|f| f.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())).collect();
+        if let Some(e) = exclude.iter().find(|e| !names.contains(&e.value)) {
+            let closest = names.iter().max_by(|a, b| strsim::jaro_winkler(&e.value, a).total_cmp(&strsim::jaro_winkler(&e.value, b)));
+            let hint = closest.map(|c| format!("; did you mean {c:?}?")).unwrap_or_default();
+            return Err((Some(e.referenced), format!("`exclude` names {:?}, which is not a camera file of {}{hint}", e.value, cameras.value)));
         }
-        let kept = files.iter().filter(|f| !f.file_name().is_some_and(|n| exclude.iter().any(|e| n.to_string_lossy() == *e)));
-        kept.map(|f| Sensitivities::read_csv(f).map_err(|e| format!("{e:#}"))).collect()
+        let mut training = Training::default();
+        for (file, name) in files.iter().zip(names) {
+            if exclude.iter().any(|e| e.value == name) {
+                training.left_out.push(LeftOut { file: name, distance: None });
+                continue;
+            }
+            let camera = Sensitivities::read_csv(file).map_err(|e| (None, format!("{e:#}")))?;
+            match truth.map(|(t, grid)| distance(t, &camera, grid)) {
+                Some(d) if d <= *exclude_within => training.left_out.push(LeftOut { file: name, distance: Some(d) }),
+                _ => training.cameras.push(camera),
+            }
+        }
+        Ok(training)
+    }
+}
+
+/// A prior's training set and the camera files left out of it.
+#[derive(Debug, Default)]
+pub struct Training {
+    /// The cameras kept.
+    pub cameras: Vec<Sensitivities>,
+    /// The files left out, by name or by their distance from the photographed camera.
+    pub left_out: Vec<LeftOut>,
+}
+
+impl CalibrateSection {
+    /// The photographed camera's true sensitivities, when the manifest knows them: the
+    /// `photograph` stage's camera with `photos: photograph`, else `reference_camera`. Read
+    /// quietly: the sections' own checks report a file that does not read.
+    pub fn truth(&self, photograph: Option<&PhotographSection>, reads: &mut Reads) -> Option<Sensitivities> {
+        let file = match (&self.photos, photograph) {
+            (PhotoSource::Photograph, Some(p)) => &p.camera,
+            _ => self.reference_camera.as_ref()?,
+        };
+        Sensitivities::read_csv(&reads.file(&file.value).ok()?).ok()
     }
 }
 
@@ -352,6 +416,7 @@ fn check_covered(cx: &mut CheckCx, name: &Spanned<String>, grid: &Grid, what: &s
 impl Check for PhotographSection {
     fn check(&self, cx: &mut CheckCx) {
         cx.sensitivities(&self.camera, "photograph.camera");
+        self.chart.check("photograph", cx);
         if cx.not_empty("photograph.lamps", &self.lamps, "one lamp at least") {
             for lamp in &self.lamps {
                 cx.spectrum_ref(lamp);
@@ -380,15 +445,15 @@ impl CalibrateSection {
                 None
             }
         };
-        let training = match self.basis.training(cx.reads()) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                cx.error_path("calibrate.basis", format!("calibrate.basis: {e}"));
-                None
+        let truth = self.truth(photograph, cx.reads());
+        match self.basis.training(cx.reads(), truth.as_ref().zip(grid.as_ref())) {
+            Ok(training) => {
+                if let Some(grid) = &grid {
+                    check_basis(cx, "calibrate.basis", &self.basis.kind(), grid, &training.cameras);
+                }
             }
-        };
-        if let (Some(grid), Some(training)) = (&grid, &training) {
-            check_basis(cx, "calibrate.basis", &self.basis.kind(), grid, training);
+            Err((Some(at), e)) => cx.error_at(&at, format!("calibrate.basis: {e}")),
+            Err((None, e)) => cx.error_path("calibrate.basis", format!("calibrate.basis: {e}")),
         }
         match &self.response {
             ResponseModeSpec::Given(r) => {
@@ -411,6 +476,7 @@ impl CalibrateSection {
         if let Some(f) = &self.reference_camera {
             cx.sensitivities(f, "calibrate.reference_camera");
         }
+        self.chart.check("calibrate", cx);
         match &self.photos {
             PhotoSource::Files(list) => {
                 cx.not_empty("calibrate.photos.files", list, "one photograph at least");

@@ -32,6 +32,7 @@ use serde_saphyr::{Location, Spanned};
 
 use super::check::{Check, CheckCx};
 use super::material::{MaterialSpec, SpectrumValue};
+use super::reads::Reads;
 use crate::render::chart::{ChartPose, PATCHES, board_name, patch_name};
 use crate::render::materials::Material;
 use crate::spectrum::csv::CsvTable;
@@ -74,6 +75,43 @@ pub struct ChartPart {
     pub corners: [[f64; 3]; 4],
     /// Its Lambertian material.
     pub material: Material,
+}
+
+/// The `chart:` of `photograph:` and `calibrate:`: a reflectance set the binary carries, or
+/// the user's own chart measured (`{csv: FILE}`, relative to the manifest, columns as a
+/// scene chart's `csv`, checked like every reflectance table: FILE:LINE errors for one row,
+/// wavelengths out of order, negative values; a warning for values above 1).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ChartSource {
+    /// [`ChartSet::Ohta`].
+    Ohta,
+    /// [`ChartSet::Babelcolor`].
+    Babelcolor,
+    /// A CSV of `wavelength_nm` and the 24 patches' measured reflectances in patch order.
+    Csv(Spanned<String>),
+}
+
+impl ChartSource {
+    /// The 24 reflectances in patch order; a CSV is resolved and recorded through `reads`.
+    pub fn reflectances(&self, reads: &mut Reads) -> Result<Vec<Spectrum>, String> {
+        let set = match self {
+            ChartSource::Ohta => ChartSet::Ohta,
+            ChartSource::Babelcolor => ChartSet::Babelcolor,
+            ChartSource::Csv(file) => return csv_reflectances(&reads.file(&file.value)?),
+        };
+        Ok(set.patches().iter().map(|p| p.reflectance.clone()).collect())
+    }
+
+    /// Checks a CSV chart where it is written (`what` names the section).
+    pub fn check(&self, what: &str, cx: &mut CheckCx) {
+        if let ChartSource::Csv(file) = self
+            && let Some(path) = cx.file(file)
+            && let Err(e) = csv_reflectances(&path)
+        {
+            cx.error(file, format!("{what}.chart: {e}"));
+        }
+    }
 }
 
 /// The reflectance columns of a chart CSV, in file order; an error says what is wrong with

@@ -13,6 +13,7 @@ use super::photograph::PhotoRecord;
 use super::{Planner, located};
 use crate::calibrate::accuracy::{default_smoothness, scaled_rel_error};
 use crate::calibrate::basis::BasisKind;
+use crate::calibrate::cameras::LeftOut;
 use crate::calibrate::calibration::{self, Calibration, Flag, PhotoInput, ResponseMode, Settings};
 use crate::calibrate::chart::NEUTRALS;
 use crate::calibrate::sensitivity_fit::predict;
@@ -35,6 +36,10 @@ pub struct CalibrateParams {
     pub settings: Settings,
     /// A camera to compare against in the report (never used by the fit).
     pub reference: Option<Sensitivities>,
+    /// Camera files left out of the prior, by name or as near-twins of the photographed
+    /// camera (`settings.training` is what is left). Absent from the key when none was.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub prior_left_out: Vec<LeftOut>,
 }
 
 /// The stage.
@@ -52,6 +57,7 @@ struct FitRecord<'a> {
     calibration: &'a Calibration,
     input_hashes: Vec<(String, String)>,
     reference_curve_rel_rmse: Option<[f64; 3]>,
+    prior_left_out: &'a [LeftOut],
 }
 
 const CHANNELS: [&str; 3] = ["red", "green", "blue"];
@@ -71,7 +77,7 @@ impl Calibrate {
             .map(|r| {
                 let lamp = self.params.lamps.iter().find(|(n, _)| *n == r.lamp).map(|(_, s)| s.clone());
                 let lamp = lamp.with_context(|| format!("photograph {} was taken under lamp {:?}, which the calibration was not given", r.file, r.lamp))?;
-                let photo = PhotoInput { path: input.file(&r.file)?.to_path_buf(), lamp, exposure: r.exposure, corners: r.corners };
+                let photo = PhotoInput { path: input.file(&r.file)?.to_path_buf(), lamp, exposure: r.exposure, corners: r.corners, mosaic: None };
                 Ok((r.file, photo))
             })
             .collect()
@@ -103,9 +109,13 @@ impl Stage for Calibrate {
         let (names, photos): (Vec<String>, Vec<PhotoInput>) = self.photos(ctx)?.into_iter().unzip();
         let mut cal = calibration::calibrate(&photos, &self.params.settings)?;
         // Outputs name a photograph as given: where it was read (the checkout, the cache)
-        // would make them differ from place to place.
-        for (patches, name) in cal.photos.iter_mut().zip(&names) {
-            patches.file = name.clone();
+        // would make them differ from place to place. `cal.photos` are those not dropped.
+        let used: Vec<usize> = (0..photos.len()).filter(|k| !cal.dropped.iter().any(|d| d.index == *k)).collect();
+        for (patches, &k) in cal.photos.iter_mut().zip(&used) {
+            patches.file = names[k].clone();
+        }
+        for d in &mut cal.dropped {
+            d.file = names[d.index].clone();
         }
         let grid = &self.params.settings.grid;
         let input_hashes = names
@@ -115,7 +125,7 @@ impl Stage for Calibrate {
             .collect::<anyhow::Result<Vec<_>>>()?;
         let reference = self.params.reference.as_ref().map(|r| std::array::from_fn(|c| scaled_rel_error(&cal.fit.channels[c].curve, &grid.sample(&r.channels[c]))));
         ctx.write_json("sensitivities.json", &cal.sensitivities)?;
-        ctx.write_json("fit.json", &FitRecord { basis: &self.params.settings.basis, calibration: &cal, input_hashes, reference_curve_rel_rmse: reference })?;
+        ctx.write_json("fit.json", &FitRecord { basis: &self.params.settings.basis, calibration: &cal, input_hashes, reference_curve_rel_rmse: reference, prior_left_out: &self.params.prior_left_out })?;
         let mut csv = String::from("wavelength_nm,r,g,b,r_sigma,g_sigma,b_sigma\n");
         for (i, l) in grid.wavelengths().iter().enumerate() {
             let ch = &cal.fit.channels;
@@ -123,8 +133,8 @@ impl Stage for Calibrate {
         }
         std::fs::write(ctx.out_dir().join("curves.csv"), csv).context("writing curves.csv")?;
         let report = ctx.report_dir()?;
-        self.figures(&report, &cal, &photos)?;
-        std::fs::write(report.join("calibration.html"), html(&cal, reference)).context("writing report/calibration.html")?;
+        self.figures(&report, &cal, &used.iter().map(|&k| photos[k].clone()).collect::<Vec<_>>())?;
+        std::fs::write(report.join("calibration.html"), html(&cal, reference, &self.params.prior_left_out)).context("writing report/calibration.html")?;
         for (c, name) in CHANNELS.iter().enumerate() {
             ctx.set_meta(&format!("effective_rank_{name}"), cal.fit.channels[c].effective_rank);
             if let Some(e) = reference {
@@ -204,8 +214,9 @@ fn caption(report: &Path, name: &str, text: &str) -> anyhow::Result<()> {
     std::fs::write(report.join(format!("{name}.caption")), text).with_context(|| format!("writing report/{name}.caption"))
 }
 
-/// The HTML tables: fit statistics per channel, and the flagged patches.
-fn html(cal: &Calibration, reference: Option<[f64; 3]>) -> String {
+/// The HTML tables: fit statistics per channel, the flagged patches, the photographs
+/// dropped, and the cameras left out of the prior.
+fn html(cal: &Calibration, reference: Option<[f64; 3]>, prior_left_out: &[LeftOut]) -> String {
     let mut h = String::from("<table class=\"calibration\">\n<caption>Sensitivity fit per channel</caption>\n<tr><th>channel</th><th>τ</th><th>CV RMS %</th><th>condition number</th><th>effective rank</th><th>residual RMS %</th><th>curve relRMSE vs reference %</th></tr>\n");
     for (c, ch) in cal.fit.channels.iter().enumerate() {
         let rms = (ch.residuals.iter().map(|r| r * r).sum::<f64>() / ch.residuals.len().max(1) as f64).sqrt();
@@ -242,6 +253,25 @@ fn html(cal: &Calibration, reference: Option<[f64; 3]>) -> String {
         h.extend(left_out);
         h.push_str("</table>\n");
     }
+    if !cal.dropped.is_empty() {
+        h.push_str("<table class=\"calibration-dropped\">\n<caption>Photographs dropped</caption>\n<tr><th>photo</th><th>why</th></tr>\n");
+        for d in &cal.dropped {
+            let why = match d.why {
+                crate::calibrate::bracket::Unusable::TooDark => "too dark",
+                crate::calibrate::bracket::Unusable::Clipped => "clipped",
+            };
+            let _ = writeln!(h, "<tr><td>{}</td><td>{why}: {}</td></tr>", d.file, d.detail);
+        }
+        h.push_str("</table>\n");
+    }
+    if !prior_left_out.is_empty() {
+        h.push_str("<table class=\"calibration-prior\">\n<caption>Cameras left out of the prior</caption>\n<tr><th>file</th><th>why</th></tr>\n");
+        for l in prior_left_out {
+            let why = l.distance.map_or_else(|| "named in `exclude`".to_string(), |d| format!("{:.1} % from the photographed camera", 100.0 * d));
+            let _ = writeln!(h, "<tr><td>{}</td><td>{why}</td></tr>", l.file);
+        }
+        h.push_str("</table>\n");
+    }
     h
 }
 
@@ -262,14 +292,21 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let Some(s) = &manifest.calibrate else { return Ok(()) };
     let grid = solve_grid(s.wavelengths.as_ref()).map_err(anyhow::Error::msg)?;
     let kind = s.basis.kind();
-    let training = s.basis.training(p.reads()).map_err(anyhow::Error::msg)?;
+    let truth = s.truth(manifest.photograph.as_ref(), p.reads());
+    let training = s.basis.training(p.reads(), truth.as_ref().map(|t| (t, &grid))).map_err(|(_, e)| anyhow::anyhow!("calibrate.basis: {e}"))?;
+    for l in &training.left_out {
+        match l.distance {
+            Some(d) => tracing::info!("calibrate: {} left out of the prior: {:.1} % from the photographed camera", l.file, 100.0 * d),
+            None => tracing::info!("calibrate: {} left out of the prior by `exclude`", l.file),
+        }
+    }
     let response = match &s.response {
         ResponseModeSpec::Given(r) => ResponseMode::Given(r.curve()),
         ResponseModeSpec::Greys { order, per_channel } => ResponseMode::Greys { order: *order, per_channel: *per_channel },
         ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
     };
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
-    let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(), training };
+    let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.reflectances(p.reads()).map_err(anyhow::Error::msg)?, training: training.cameras };
     let reference = match &s.reference_camera {
         Some(f) => Some(Sensitivities::read_csv(&p.resolve(&f.value)).map_err(located(f, "calibrate: reference_camera"))?),
         None => None,
@@ -281,7 +318,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
             for f in list {
                 let lamp = p.spectrum(&f.lamp.value).map_err(located(&f.lamp, "calibrate: lamp"))?;
                 on_disk.push(p.resolve(&f.file.value));
-                files.push(PhotoInput { path: PathBuf::from(&f.file.value), lamp, exposure: f.exposure, corners: f.corners.value });
+                files.push(PhotoInput { path: PathBuf::from(&f.file.value), lamp, exposure: f.exposure, corners: f.corners.value, mosaic: f.mosaic.as_ref().map(|m| m.pattern) });
             }
             (files, Vec::new(), Vec::new())
         }
@@ -295,13 +332,15 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
             (Vec::new(), lamps, vec![("photograph", node)])
         }
     };
-    p.add("calibrate", Box::new(Calibrate { params: CalibrateParams { files, lamps, settings, reference }, on_disk }), deps);
+    p.add("calibrate", Box::new(Calibrate { params: CalibrateParams { files, lamps, settings, reference, prior_left_out: training.left_out }, on_disk }), deps);
     Ok(())
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use std::collections::BTreeMap;
+
+    use crate::calibrate::cameras::LeftOut;
 
     use crate::stage::{Artifact, StageContext};
 
@@ -345,6 +384,81 @@ pub(crate) mod tests {
         assert_eq!((&fit["calibration"]["photos"][0]["file"], &fit["input_hashes"][0][0]), (&"photo_A_+0ev.png".into(), &"photo_A_+0ev.png".into()), "{}", fit["input_hashes"]);
         for f in ["curves.svg", "patches.svg", "residuals.svg", "response.svg", "calibration.html"] {
             assert!(out.path().join("report").join(f).is_file(), "{f}");
+        }
+    }
+
+    /// A near-twin of the photographed camera (its copy scaled by 1.02) in the prior's
+    /// directory is left out by its sensitivities, not by its name: before, only `exclude`
+    /// left anything out and the twin leaked the truth into the prior.
+    #[test]
+    fn a_near_twin_of_the_photographed_camera_is_left_out_of_the_prior() {
+        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras");
+        let dir = tempfile::tempdir().unwrap();
+        for f in ["rawtoaces_canon_eos_5d_mark_ii.csv", "rawtoaces_nikon_d70.csv", "rawtoaces_sony_ilce_9.csv", "rawtoaces_fujifilm_x_t3.csv"] {
+            std::fs::copy(format!("{data}/{f}"), dir.path().join(f)).unwrap();
+        }
+        let truth = std::fs::read_to_string(format!("{data}/rawtoaces_nikon_d5100.csv")).unwrap();
+        let mut lines = truth.lines();
+        let mut twin = format!("{}\n", lines.next().unwrap());
+        for line in lines {
+            let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            twin += &format!("{},{},{},{}\n", v[0], 1.02 * v[1], 1.02 * v[2], 1.02 * v[3]);
+        }
+        std::fs::write(dir.path().join("twin.csv"), twin).unwrap();
+        let yaml = format!(
+            "version: 1\nspectra:\n  A: {{cie: A}}\nphotograph:\n  camera: {data}/rawtoaces_nikon_d5100.csv\n  lamps: [A]\n  response: srgb\n\
+             calibrate:\n  photos: photograph\n  response: {{given: srgb}}\n  basis: {{prior: {{components: 2, cameras: {}}}}}\n",
+            dir.path().display()
+        );
+        assert!(check_yaml(&yaml).is_empty(), "{:#?}", check_yaml(&yaml));
+        let builder = plan_yaml(&yaml).unwrap();
+        let params = builder.nodes()[1].stage.params();
+        let left_out: Vec<LeftOut> = serde_json::from_value(params["prior_left_out"].clone()).unwrap();
+        assert_eq!(left_out.len(), 1, "{left_out:?}");
+        assert!(left_out[0].file == "twin.csv" && left_out[0].distance.unwrap() < 1e-9, "{left_out:?}");
+        assert_eq!(params["settings"]["training"].as_array().unwrap().len(), 4);
+        // A stated distance of 0 keeps the twin: the distance is the rule, not the name.
+        let builder = plan_yaml(&yaml.replace("components: 2,", "components: 2, exclude_within: 0,")).unwrap();
+        assert_eq!(builder.nodes()[1].stage.params()["settings"]["training"].as_array().unwrap().len(), 5);
+    }
+
+    /// A mistyped `exclude` is refused at the name, with the file it is closest to.
+    #[test]
+    fn a_misspelled_exclude_is_refused_with_the_closest_file() {
+        let yaml = "version: 1\nspectra:\n  A: {cie: A}\ncalibrate:\n  response: {given: srgb}\n  basis: {prior: {components: 2, cameras: ../data/cameras, exclude: [rawtoaces_nikon_d5010.csv]}}\n  photos: {files: [{file: calibration.yaml, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}]}\n";
+        let d = check_yaml(yaml);
+        assert_eq!(d.len(), 1, "{d:#?}");
+        assert!(d[0].message.contains("did you mean \"rawtoaces_nikon_d5100.csv\"") && d[0].line == 6, "{d:#?}");
+    }
+
+    /// The user's own chart, `chart: {csv: FILE}`, photographed and calibrated with; a bad
+    /// table is refused at FILE:LINE where the manifest names it.
+    #[test]
+    fn the_users_own_chart_is_read_from_a_csv_and_checked() {
+        let ohta = concat!(env!("CARGO_MANIFEST_DIR"), "/data/colorchecker/colorchecker_classic_ohta_5nm.csv");
+        let yaml = |csv: &str| {
+            format!(
+                "version: 1\nspectra:\n  A: {{cie: A}}\nphotograph:\n  camera: ../data/cameras/rawtoaces_nikon_d5100.csv\n  lamps: [A]\n  response: srgb\n  chart: {{csv: {ohta}}}\n\
+                 calibrate:\n  photos: photograph\n  chart: {{csv: {csv}}}\n  response: {{given: srgb}}\n  basis: {{boxes: {{n: 9}}}}\n"
+            )
+        };
+        assert!(check_yaml(&yaml(ohta)).is_empty(), "{:#?}", check_yaml(&yaml(ohta)));
+        let builder = plan_yaml(&yaml(ohta)).unwrap();
+        let (shot, cal) = (builder.nodes()[0].stage.params(), builder.nodes()[1].stage.params());
+        let want = serde_json::to_value(crate::spectrum::ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect::<Vec<_>>()).unwrap();
+        assert!(shot["reflectances"] == want && cal["settings"]["reflectances"] == want);
+        let dir = tempfile::tempdir().unwrap();
+        let header = std::fs::read_to_string(ohta).unwrap().lines().next().unwrap().to_string();
+        let row = |nm: f64, v: f64| format!("{nm},{}\n", vec![v.to_string(); 24].join(","));
+        for (name, body, want) in [
+            ("one_row.csv", row(400.0, 0.5), "one_row.csv:2: 1 data row(s)"),
+            ("negative.csv", row(400.0, 0.5) + &row(500.0, -0.1), "negative.csv:3: column `dark_skin`: reflectance -0.1 at 500 nm is negative"),
+            ("unordered.csv", row(500.0, 0.5) + &row(400.0, 0.5), "unordered.csv:3:"),
+        ] {
+            let path = dir.path().join(name);
+            std::fs::write(&path, format!("{header}\n{body}")).unwrap();
+            let d = check_yaml(&yaml(&path.display().to_string()));
+            assert!(d.len() == 1 && d[0].message.contains(want) && d[0].line == 11, "{name}: {d:#?}");
         }
     }
 

@@ -576,7 +576,7 @@ fn colour_params(p: &mut Planner, metrics: &[String]) -> anyhow::Result<Option<C
         (None, PhotoSource::Photograph, None) => anyhow::bail!("`photos: photograph` needs a `photograph:` section"),
     };
     let spectrum = p.spectrum(&lamp.value).map_err(located(lamp, "compare: lamp"))?;
-    let reflectances = cal.chart.patches().iter().map(|p| p.reflectance.clone()).collect();
+    let reflectances = cal.chart.reflectances(p.reads()).map_err(anyhow::Error::msg)?;
     Ok(Some(ColourParams { chart, lamp: (lamp.value.clone(), spectrum), reflectances }))
 }
 

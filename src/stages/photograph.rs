@@ -105,7 +105,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let params = PhotographParams {
         camera,
         lamps,
-        reflectances: s.chart.patches().iter().map(|p| p.reflectance.clone()).collect(),
+        reflectances: s.chart.reflectances(p.reads()).map_err(anyhow::Error::msg)?,
         white_level: s.white_level,
         bracket_ev: s.bracket_ev.clone(),
         sensor: Sensor { shot_noise: s.noise.shot, read_noise: s.noise.read, response: s.response.curve(), seed: s.seed },
