@@ -52,14 +52,7 @@ pub fn unusable(codes: &[PatchSample], max_code: f64) -> Option<(Unusable, Strin
     }
     let white = codes[NEUTRALS[0]].mean.iter().copied().fold(0.0, f64::max) / max_code;
     if white < DARK_CODE {
-        return Some((
-            Unusable::TooDark,
-            format!(
-                "its white patch is at {:.2} % of the largest code (below {:.0} %)",
-                100.0 * white,
-                100.0 * DARK_CODE
-            ),
-        ));
+        return Some((Unusable::TooDark, format!("its white patch is at {:.2} % of the largest code (below {:.0} %)", 100.0 * white, 100.0 * DARK_CODE)));
     }
     let clipped = (0..3).map(|c| NEUTRALS.iter().filter(|&&p| codes[p].clipped[c]).count()).max().unwrap_or(0);
     (clipped >= CLIPPED_GREYS).then(|| (Unusable::Clipped, format!("{clipped} of its 6 grey patches clip")))
@@ -77,12 +70,7 @@ mod tests {
         b.iter()
             .map(|&v| {
                 let x = (v * scale).min(clip);
-                PatchSample {
-                    mean: [x; 3],
-                    spread: [0.0; 3],
-                    pixels: 100,
-                    clipped: [x >= clip; 3],
-                }
+                PatchSample { mean: [x; 3], spread: [0.0; 3], pixels: 100, clipped: [x >= clip; 3] }
             })
             .collect()
     }

@@ -50,9 +50,7 @@ impl Pattern {
     /// The pattern whose 2 × 2 cell has these colours (0 red, 1 green, 2 blue) in the DNG
     /// `CFAPattern` order, if it is a Bayer pattern.
     pub fn from_cell(cell: [u8; 4]) -> Option<Pattern> {
-        [Pattern::RGGB, Pattern::BGGR, Pattern::GRBG, Pattern::GBRG]
-            .into_iter()
-            .find(|p| (0..4).all(|k| p.colour(k % 2, k / 2) == cell[k] as usize))
+        [Pattern::RGGB, Pattern::BGGR, Pattern::GRBG, Pattern::GBRG].into_iter().find(|p| (0..4).all(|k| p.colour(k % 2, k / 2) == cell[k] as usize))
     }
 }
 
@@ -125,13 +123,7 @@ pub fn demosaic(plane: &[f32], width: usize, height: usize, bits: u32, pattern: 
                 }
             }
             let own = pattern.colour(x, y);
-            photo.pixels[y * width + x] = std::array::from_fn(|c| {
-                if c == own {
-                    plane[y * width + x]
-                } else {
-                    (sum[c] / count[c].max(1) as f64) as f32
-                }
-            });
+            photo.pixels[y * width + x] = std::array::from_fn(|c| if c == own { plane[y * width + x] } else { (sum[c] / count[c].max(1) as f64) as f32 });
         }
     }
     photo
@@ -199,12 +191,7 @@ mod tests {
         }
         assert!(looks_like_mosaic(&colour).unwrap().contains("2 × 2 structure"));
         assert!(prepare(grey, None).unwrap_err().to_string().contains("mosaic: {pattern: RGGB}"));
-        assert!(
-            prepare(photo, Some(Pattern::RGGB))
-                .unwrap_err()
-                .to_string()
-                .contains("three different channels")
-        );
+        assert!(prepare(photo, Some(Pattern::RGGB)).unwrap_err().to_string().contains("three different channels"));
     }
 
     #[test]
@@ -224,13 +211,7 @@ mod tests {
         }
         // Inside the blocks of the textured image, within the texture's amplitude.
         let photo = blocks();
-        let back = demosaic(
-            &mosaiced(&photo, Pattern::GRBG).pixels.iter().map(|p| p[0]).collect::<Vec<_>>(),
-            40,
-            30,
-            16,
-            Pattern::GRBG,
-        );
+        let back = demosaic(&mosaiced(&photo, Pattern::GRBG).pixels.iter().map(|p| p[0]).collect::<Vec<_>>(), 40, 30, 16, Pattern::GRBG);
         for (x, y) in [(5, 5), (30, 8), (8, 25), (33, 22)] {
             for c in 0..3 {
                 assert!((back.get(x, y)[c] - photo.get(x, y)[c]).abs() <= 0.0081, "({x}, {y}) channel {c}");

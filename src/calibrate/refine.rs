@@ -53,9 +53,7 @@ pub fn spread_patches(photo: &Photo, corners: [[f64; 2]; 4]) -> anyhow::Result<(
     let mut worst = 0.0f64;
     let mut count = 0;
     for (pixels, sigma) in location.pixels(photo, |v, _| v as f64)?.iter().zip(&noise) {
-        let ratio = (0..3)
-            .map(|c| std_dev(pixels, c) / sigma[c].max(floor).max(RELATIVE_FLOOR * mean(pixels, c)).max(f64::MIN_POSITIVE))
-            .fold(0.0, f64::max);
+        let ratio = (0..3).map(|c| std_dev(pixels, c) / sigma[c].max(floor).max(RELATIVE_FLOOR * mean(pixels, c)).max(f64::MIN_POSITIVE)).fold(0.0, f64::max);
         worst = worst.max(ratio);
         count += usize::from(ratio > SPREAD_FACTOR);
     }
@@ -186,12 +184,7 @@ fn variance(photo: &Photo, corners: [[f64; 2]; 4]) -> Option<f64> {
     if counts.iter().any(|&n| n < 2) {
         return None;
     }
-    Some(
-        sums.iter()
-            .zip(&counts)
-            .map(|(s, &n)| (0..3).map(|c| (s[1][c] - s[0][c].powi(2) / n as f64) / n as f64).sum::<f64>())
-            .sum(),
-    )
+    Some(sums.iter().zip(&counts).map(|(s, &n)| (0..3).map(|c| (s[1][c] - s[0][c].powi(2) / n as f64) / n as f64).sum::<f64>()).sum())
 }
 
 #[cfg(test)]
@@ -211,25 +204,8 @@ mod tests {
         let lamp = cie::illuminant("D65").unwrap();
         let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();
         let t = synth::exposure_for(&cam, &lamp, &chart, 0.85).unwrap();
-        let sensor = Sensor {
-            shot_noise: 0.005,
-            read_noise: 0.001,
-            response: ResponseCurve::Srgb,
-            seed: 5,
-        };
-        let p = synth::photograph(
-            &cam,
-            &lamp,
-            &chart,
-            t,
-            &Layout {
-                width: SIZE.0,
-                height: SIZE.1,
-                corners: CORNERS,
-            },
-            &sensor,
-        )
-        .unwrap();
+        let sensor = Sensor { shot_noise: 0.005, read_noise: 0.001, response: ResponseCurve::Srgb, seed: 5 };
+        let p = synth::photograph(&cam, &lamp, &chart, t, &Layout { width: SIZE.0, height: SIZE.1, corners: CORNERS }, &sensor).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.png");
         p.write(&path, crate::calibrate::photo::Format::Png8).unwrap();
@@ -256,9 +232,7 @@ mod tests {
         let edge = at_chart(-0.04, -0.06, 1.04, 1.06);
         let (spread, worst) = spread_patches(&photo, edge).unwrap();
         assert!(spread > MAX_SPREAD_PATCHES && worst > 10.0, "{spread} patches spread, worst {worst}");
-        let Placement::Refined { corners, spread: was } = place(&photo, edge).unwrap() else {
-            panic!("not refined")
-        };
+        let Placement::Refined { corners, spread: was } = place(&photo, edge).unwrap() else { panic!("not refined") };
         assert_eq!(was, spread);
         for (got, want) in corners.iter().zip(CORNERS) {
             assert!((got[0] - want[0]).hypot(got[1] - want[1]) < 3.0, "{got:?} vs {want:?}");
@@ -269,9 +243,7 @@ mod tests {
     fn corners_that_cannot_be_refined_are_refused_with_what_is_wrong() {
         // Half a cell off in both directions: every area straddles four patches, and the
         // grid is more than half a cell from every corner position that fits.
-        let err = place(&photo(), at_chart(0.5 / 6.0, 0.5 / 4.0, 1.0 + 0.5 / 6.0, 1.0 + 0.5 / 4.0))
-            .unwrap_err()
-            .to_string();
+        let err = place(&photo(), at_chart(0.5 / 6.0, 0.5 / 4.0, 1.0 + 0.5 / 6.0, 1.0 + 0.5 / 4.0)).unwrap_err().to_string();
         assert!(err.contains("not on the chart's patch grid") && err.contains("not of the board"), "{err}");
     }
 }
