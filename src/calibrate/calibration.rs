@@ -10,6 +10,7 @@ use super::basis::{Basis, BasisKind};
 use super::bracket::{self, Dropped};
 use super::chart::{self, ChartLocation, NEUTRALS, Orientation, PatchSample};
 use super::grid::Grid;
+use super::illumination::Gradient;
 use super::mosaic::{self, Pattern};
 use super::photo::Photo;
 use super::refine::{self, Placement};
@@ -76,6 +77,27 @@ pub struct Settings {
     pub reflectances: Vec<Spectrum>,
     /// Training cameras for the `prior` basis (must not include the camera calibrated).
     pub training: Vec<Sensitivities>,
+    /// How the chart was lit; absent from the key when evenly.
+    #[serde(default, skip_serializing_if = "Illumination::is_even")]
+    pub illumination: Illumination,
+}
+
+/// How the light falls across the chart.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Illumination {
+    /// Evenly: patch values are used as they are.
+    #[default]
+    Even,
+    /// A linear gradient fitted from within-patch slopes and divided out ([`Gradient`]).
+    FittedGradient,
+}
+
+impl Illumination {
+    /// Whether this is [`Illumination::Even`].
+    pub fn is_even(&self) -> bool {
+        *self == Illumination::Even
+    }
 }
 
 /// Why a patch value is not used.
@@ -107,6 +129,10 @@ pub struct PhotoPatches {
     /// and refined ([`refine`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refined_corners: Option<[[f64; 2]; 4]>,
+    /// The illumination gradient fitted across the chart and divided out, with
+    /// [`Illumination::FittedGradient`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub illumination: Option<Gradient>,
 }
 
 /// The result.
@@ -128,6 +154,10 @@ pub struct Calibration {
     pub dropped: Vec<Dropped>,
 }
 
+/// A photograph read and its chart located: the image, each patch's code values, the
+/// refined corners if the given ones were off, and where the chart is.
+type Located = (Photo, Vec<Vec<[f64; 3]>>, Option<[[f64; 2]; 4]>, ChartLocation);
+
 /// Runs the calibration.
 pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<Calibration> {
     anyhow::ensure!(!photos.is_empty(), "calibration needs at least one photograph");
@@ -145,7 +175,7 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
             Placement::Refined { corners, spread } => {
                 let r = |c: [[f64; 2]; 4]| c.map(|[x, y]| [(10.0 * x).round() / 10.0, (10.0 * y).round() / 10.0]);
                 tracing::warn!(
-                    "{}: {spread} of the 24 patches varied far more than the image noise at the corners given (on the board's edge?);                      refined to the patch grid at {:?} (put these in the manifest)",
+                    "{}: {spread} of the 24 patches varied far more than the image noise at the corners given (on the board's edge?); refined to the patch grid at {:?} (put these in the manifest)",
                     p.path.display(),
                     r(corners)
                 );
@@ -154,7 +184,7 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
         };
         let location = ChartLocation::new(corners, photo.width, photo.height).map_err(at)?;
         let codes = location.pixels(&photo, |v, _| v as f64).map_err(at)?;
-        located.push((photo, codes, refined));
+        located.push((photo, codes, refined, location));
     }
     // Clipping in code units: half a code below the largest code of an integer file; for
     // float EXR the saturation of a linear response, if one is given.
@@ -163,7 +193,7 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
         (None, ResponseMode::Given(ResponseCurve::Linear { saturation, .. })) => *saturation,
         (None, _) => f64::INFINITY,
     };
-    let code_means: Vec<Vec<PatchSample>> = located.iter().map(|(photo, px, _)| px.iter().map(|v| chart::summarise(v, code_clip(photo))).collect()).collect();
+    let code_means: Vec<Vec<PatchSample>> = located.iter().map(|(photo, px, _, _)| px.iter().map(|v| chart::summarise(v, code_clip(photo))).collect()).collect();
     let dropped = drop_unusable(photos, &located, &code_means, &settings.response)?;
     let keep = |k: &usize| !dropped.iter().any(|d| d.index == *k);
     let photos: Vec<PhotoInput> = photos.iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, p)| p.clone()).collect();
@@ -172,13 +202,21 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
     let response = find_response(&photos, settings, &code_means)?;
     let mut out = Vec::new();
     let mut observations = Vec::new();
-    for ((p, (_, codes, refined_corners)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
-        let linear: Vec<PatchSample> = codes
+    for ((p, (photo, codes, refined_corners, location)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
+        let lin: Vec<Vec<[f64; 3]>> = codes.iter().map(|px| px.iter().map(|v| std::array::from_fn(|c| response[c].to_linear(v[c]))).collect()).collect();
+        let gradient = match settings.illumination {
+            Illumination::Even => None,
+            Illumination::FittedGradient => Some(Gradient::fit(&lin, &location.positions(photo)).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?),
+        };
+        let linear: Vec<PatchSample> = lin
             .iter()
             .zip(code_stats)
-            .map(|(px, cs)| {
-                let lin: Vec<[f64; 3]> = px.iter().map(|v| std::array::from_fn(|c| response[c].to_linear(v[c]))).collect();
-                PatchSample { clipped: cs.clipped, ..chart::summarise(&lin, f64::INFINITY) }
+            .enumerate()
+            .map(|(k, (px, cs))| {
+                // Each patch's values divided by the light at its centre (`illumination`).
+                let e = gradient.map_or(1.0, |g| g.at((k % chart::COLUMNS) as f64 / chart::COLUMNS as f64 + 0.5 / chart::COLUMNS as f64, (k / chart::COLUMNS) as f64 / chart::ROWS as f64 + 0.5 / chart::ROWS as f64));
+                let s = chart::summarise(px, f64::INFINITY);
+                PatchSample { clipped: cs.clipped, mean: s.mean.map(|m| m / e), spread: s.spread.map(|m| m / e), ..s }
             })
             .collect();
         check_orientation(&linear).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?;
@@ -199,6 +237,7 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
             flags,
             exposure: p.exposure,
             refined_corners: *refined_corners,
+            illumination: gradient,
         });
     }
     let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| settings.grid.sample(r)).collect();
@@ -211,13 +250,13 @@ pub fn calibrate(photos: &[PhotoInput], settings: &Settings) -> anyhow::Result<C
 
 /// The frames too dark or clipped to use ([`bracket`]), each with a warning; an error when
 /// too few would remain: one photograph, two for a bracket's response.
-fn drop_unusable(photos: &[PhotoInput], located: &[(Photo, Vec<Vec<[f64; 3]>>, Option<[[f64; 2]; 4]>)], codes: &[Vec<PatchSample>], response: &ResponseMode) -> anyhow::Result<Vec<Dropped>> {
+fn drop_unusable(photos: &[PhotoInput], located: &[Located], codes: &[Vec<PatchSample>], response: &ResponseMode) -> anyhow::Result<Vec<Dropped>> {
     let dropped: Vec<Dropped> = photos
         .iter()
         .zip(located)
         .zip(codes)
         .enumerate()
-        .filter_map(|(index, ((p, (photo, _, _)), c))| {
+        .filter_map(|(index, ((p, (photo, ..)), c))| {
             // A float EXR has no code floor: it is judged against its own brightest patch.
             let (why, detail) = bracket::unusable(c, photo.max_code().map_or_else(|| c.iter().flat_map(|s| s.mean).fold(f64::MIN_POSITIVE, f64::max), f64::from))?;
             Some(Dropped { index, file: p.path.display().to_string(), why, detail })
@@ -334,6 +373,7 @@ mod tests {
             response,
             reflectances: chart(),
             training: Vec::new(),
+            illumination: Illumination::Even,
         }
     }
 
@@ -457,6 +497,33 @@ mod tests {
                 assert!((a.mean[c] - b.mean[c]).abs() <= 0.01 * b.mean[c] + 1e-3, "{:?} vs {:?}", a.mean, b.mean);
             }
         }
+    }
+
+    /// A chart lit 10 % unevenly across (the `photograph` stage's `illumination_gradient`):
+    /// the fitted gradient is the planted one and dividing it out gives the evenly lit
+    /// chart's patch values.
+    #[test]
+    fn an_illumination_gradient_is_fitted_and_divided_out() {
+        let dir = tempfile::tempdir().unwrap();
+        let even = shoot(dir.path(), "even", "D65", 0.8, ResponseCurve::Srgb, Format::Png16);
+        let cam = testdata::camera("rawtoaces_nikon_d5100.csv");
+        let layout = Layout { width: 320, height: 220, corners: CORNERS };
+        let sensor = Sensor { shot_noise: 0.01, read_noise: 0.002, response: ResponseCurve::Srgb, seed: 3 };
+        let lit = synth::photograph_lit(&cam, &even.lamp, &chart(), even.exposure, &layout, &sensor, 0.1).unwrap();
+        let path = dir.path().join("lit.png");
+        lit.write(&path, Format::Png16).unwrap();
+        let uneven = PhotoInput { path, ..even.clone() };
+        let mut given = settings(ResponseMode::Given(ResponseCurve::Srgb));
+        let reference = calibrate(&[even], &given).unwrap();
+        let raw = calibrate(std::slice::from_ref(&uneven), &given).unwrap();
+        given.illumination = Illumination::FittedGradient;
+        let fitted = calibrate(&[uneven], &given).unwrap();
+        let g = fitted.photos[0].illumination.unwrap();
+        assert!((g.across + 0.1).abs() < 0.01 && g.down.abs() < 0.01, "{g:?}");
+        let worst = |cal: &Calibration| {
+            cal.photos[0].linear.iter().zip(&reference.photos[0].linear).flat_map(|(a, b)| (0..3).map(move |c| (a.mean[c] / b.mean[c] - 1.0).abs())).fold(0.0, f64::max)
+        };
+        assert!(worst(&raw) > 0.035 && worst(&fitted) < 0.01, "uneven {} → fitted {}", worst(&raw), worst(&fitted));
     }
 
     #[test]

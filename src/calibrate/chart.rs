@@ -82,14 +82,10 @@ impl ChartLocation {
     /// linearise before averaging). Errors when a patch has fewer than [`MIN_PIXELS`].
     pub fn pixels(&self, photo: &Photo, map: impl Fn(f32, usize) -> f64) -> anyhow::Result<Vec<Vec<[f64; 3]>>> {
         let mut out = vec![Vec::new(); PATCHES];
-        for y in 0..photo.height {
-            for x in 0..photo.width {
-                if let Some(p) = self.patch_at(x as f64 + 0.5, y as f64 + 0.5) {
-                    let px = photo.get(x, y);
-                    out[p].push(std::array::from_fn(|c| map(px[c], c)));
-                }
-            }
-        }
+        self.each_sampled(photo, |p, x, y| {
+            let px = photo.get(x, y);
+            out[p].push(std::array::from_fn(|c| map(px[c], c)));
+        });
         if let Some((p, v)) = out.iter().enumerate().min_by_key(|(_, v)| v.len())
             && v.len() < MIN_PIXELS
         {
@@ -102,6 +98,27 @@ impl ChartLocation {
             );
         }
         Ok(out)
+    }
+}
+
+impl ChartLocation {
+    /// The chart coordinates (u, v) of the pixels [`ChartLocation::pixels`] gives, in the
+    /// same order.
+    pub fn positions(&self, photo: &Photo) -> Vec<Vec<[f64; 2]>> {
+        let mut out = vec![Vec::new(); PATCHES];
+        self.each_sampled(photo, |p, x, y| out[p].push(self.homography.to_chart(x as f64 + 0.5, y as f64 + 0.5)));
+        out
+    }
+
+    /// Calls `f(patch, x, y)` for every pixel in a patch's sampled centre, row by row.
+    fn each_sampled(&self, photo: &Photo, mut f: impl FnMut(usize, usize, usize)) {
+        for y in 0..photo.height {
+            for x in 0..photo.width {
+                if let Some(p) = self.patch_at(x as f64 + 0.5, y as f64 + 0.5) {
+                    f(p, x, y);
+                }
+            }
+        }
     }
 }
 

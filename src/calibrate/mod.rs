@@ -10,6 +10,7 @@ pub mod chart;
 pub mod colour_matrix;
 pub mod grid;
 pub mod homography;
+pub mod illumination;
 pub mod mosaic;
 pub mod photo;
 pub mod qp;

@@ -99,6 +99,21 @@ pub fn noisy(sensor: &Sensor, x: f64, rng: &mut Pcg64) -> f64 {
 /// Renders the chart: each pixel (one sample at its centre) gets the signal of the patch,
 /// frame or background it sees, then noise and the response curve. Returns code values.
 pub fn photograph(camera: &Sensitivities, lamp: &Spectrum, reflectances: &[Spectrum], t: f64, layout: &Layout, sensor: &Sensor) -> anyhow::Result<Photo> {
+    photograph_lit(camera, lamp, reflectances, t, layout, sensor, 0.0)
+}
+
+/// As [`photograph`], with the light falling linearly across the chart's width:
+/// E(u) = 1 + `gradient` (½ − u) in chart coordinates, on the chart and its surround alike,
+/// so 0.1 is 10 % brighter at the left edge than at the right (a lamp to one side).
+pub fn photograph_lit(
+    camera: &Sensitivities,
+    lamp: &Spectrum,
+    reflectances: &[Spectrum],
+    t: f64,
+    layout: &Layout,
+    sensor: &Sensor,
+    gradient: f64,
+) -> anyhow::Result<Photo> {
     anyhow::ensure!(reflectances.len() == COLUMNS * ROWS, "a chart photograph needs {} patch reflectances, got {}", COLUMNS * ROWS, reflectances.len());
     anyhow::ensure!(t > 0.0 && t.is_finite(), "exposure must be positive, got {t}");
     anyhow::ensure!(sensor.shot_noise >= 0.0 && sensor.read_noise >= 0.0, "noise levels must be ≥ 0");
@@ -121,7 +136,8 @@ pub fn photograph(camera: &Sensitivities, lamp: &Spectrum, reflectances: &[Spect
             } else {
                 frame
             };
-            photo.pixels[y * layout.width + x] = std::array::from_fn(|c| sensor.response.from_linear(noisy(sensor, signal[c], &mut rng)) as f32);
+            let light = (1.0 + gradient * (0.5 - u)).max(0.0);
+            photo.pixels[y * layout.width + x] = std::array::from_fn(|c| sensor.response.from_linear(noisy(sensor, light * signal[c], &mut rng)) as f32);
         }
     }
     Ok(photo)

@@ -13,6 +13,7 @@
 //!   size: [480, 330]
 //!   seed: 1
 //!   scene: {truth: {scene.materials.ball.phong.exponent: 180}, spp: 1024}   # also the scene: `super::scene_photo`
+//!   illumination_gradient: 0.1     # light 10 % brighter at the chart's left edge than its right (even by default)
 //! calibrate:
 //!   photos: photograph             # or {files: [{file: a.png, lamp: A, exposure: 1.0, corners: [[x,y] ×4]}]}
 //!                                  #   a raw mosaic saved as one channel: add mosaic: {pattern: RGGB} (BGGR, GRBG, GBRG)
@@ -22,6 +23,7 @@
 //!   smoothness: none               # cross_validated / {fixed: {tau: 1e-4}}
 //!   wavelengths: [400, 720, 10]
 //!   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # optional, report only
+//!   illumination: fitted_gradient  # divide out a linear light gradient fitted from within-patch slopes (`even` by default)
 //! ```
 //!
 //! Ranges: a photograph's `size` is at least 60 × 40 (a readable chart) and within the
@@ -121,6 +123,10 @@ pub struct PhotographSection {
     /// A photograph of the scene as well (`super::scene_photo`).
     #[serde(default)]
     pub scene: Option<super::scene_photo::ScenePhotoSection>,
+    /// Light falling across the chart's width by this fraction (0.1: 10 % brighter at the
+    /// left edge than at the right), 0 ≤ g < 1; even by default.
+    #[serde(default)]
+    pub illumination_gradient: f64,
 }
 
 /// One real photograph given to the calibration.
@@ -241,6 +247,10 @@ pub struct CalibrateSection {
     /// First, last and step wavelength of the solve grid (nm); 400, 720, 10 by default.
     #[serde(default)]
     pub wavelengths: Option<Spanned<[f64; 3]>>,
+    /// `fitted_gradient`: fit the light's gradient across the chart and divide it out;
+    /// `even` by default.
+    #[serde(default)]
+    pub illumination: crate::calibrate::calibration::Illumination,
 }
 
 fn default_twin_distance() -> f64 {
@@ -423,6 +433,9 @@ impl Check for PhotographSection {
             }
         }
         cx.positive("photograph.white_level", self.white_level);
+        if !(0.0..1.0).contains(&self.illumination_gradient) {
+            cx.error_path("photograph.illumination_gradient", format!("photograph.illumination_gradient: {} must be ≥ 0 and < 1 (0.1 is 10 % across the chart)", self.illumination_gradient));
+        }
         cx.not_empty("photograph.bracket_ev", &self.bracket_ev, "one value at least (0 for a single photograph)");
         cx.non_negative("photograph.noise.shot", self.noise.shot);
         cx.non_negative("photograph.noise.read", self.noise.read);

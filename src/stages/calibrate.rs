@@ -306,7 +306,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
     };
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
-    let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.reflectances(p.reads()).map_err(anyhow::Error::msg)?, training: training.cameras };
+    let settings = Settings { grid, basis: kind, smoothness, response, reflectances: s.chart.reflectances(p.reads()).map_err(anyhow::Error::msg)?, training: training.cameras, illumination: s.illumination };
     let reference = match &s.reference_camera {
         Some(f) => Some(Sensitivities::read_csv(&p.resolve(&f.value)).map_err(located(f, "calibrate: reference_camera"))?),
         None => None,
@@ -460,6 +460,31 @@ pub(crate) mod tests {
             let d = check_yaml(&yaml(&path.display().to_string()));
             assert!(d.len() == 1 && d[0].message.contains(want) && d[0].line == 11, "{name}: {d:#?}");
         }
+    }
+
+    /// A chart lit 10 % unevenly by the `photograph` stage, calibrated with
+    /// `illumination: fitted_gradient`: `fit.json` records the planted gradient.
+    #[test]
+    fn an_unevenly_lit_chart_is_photographed_and_its_gradient_fitted() {
+        let yaml = "version: 1\nspectra:\n  D65: {cie: D65}\nphotograph:\n  camera: ../data/cameras/rawtoaces_nikon_d5100.csv\n  lamps: [D65]\n  response: srgb\n  \
+                    noise: {shot: 0.005, read: 0.001}\n  illumination_gradient: 0.1\ncalibrate:\n  photos: photograph\n  response: {given: srgb}\n  basis: {boxes: {n: 9}}\n  \
+                    illumination: fitted_gradient\n";
+        assert!(check_yaml(yaml).is_empty(), "{:#?}", check_yaml(yaml));
+        let d = check_yaml(&yaml.replace("illumination_gradient: 0.1", "illumination_gradient: 1.5"));
+        assert!(d.len() == 1 && d[0].message.contains("must be ≥ 0 and < 1"), "{d:#?}");
+        let builder = plan_yaml(yaml).unwrap();
+        let nodes = builder.nodes();
+        let shot = tempfile::tempdir().unwrap();
+        let mut ctx = StageContext::new(BTreeMap::new(), shot.path().to_path_buf(), crate::progress::Progress::hidden());
+        nodes[0].stage.run(&mut ctx).unwrap();
+        let files = std::fs::read_dir(shot.path()).unwrap().map(|e| e.unwrap()).map(|e| (e.file_name().into_string().unwrap(), e.path())).collect();
+        let out = tempfile::tempdir().unwrap();
+        let inputs = BTreeMap::from([("photograph".to_string(), Artifact { files, meta: Default::default() })]);
+        let mut ctx = StageContext::new(inputs, out.path().to_path_buf(), crate::progress::Progress::hidden());
+        nodes[1].stage.run(&mut ctx).unwrap();
+        let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
+        let g = &fit["calibration"]["photos"][0]["illumination"];
+        assert!((g["across"].as_f64().unwrap() + 0.1).abs() < 0.01 && g["down"].as_f64().unwrap().abs() < 0.01, "{g}");
     }
 
     /// The diagnostics of `yaml` loaded as a manifest in `experiments/`.

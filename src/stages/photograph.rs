@@ -31,6 +31,14 @@ pub struct PhotographParams {
     pub format: Format,
     /// Image size and chart corners.
     pub layout: Layout,
+    /// The light's fall across the chart ([`synth::photograph_lit`]); absent from the key
+    /// when even.
+    #[serde(default, skip_serializing_if = "is_even")]
+    pub illumination_gradient: f64,
+}
+
+fn is_even(gradient: &f64) -> bool {
+    *gradient == 0.0
 }
 
 /// One photograph as the calibration sees it.
@@ -79,7 +87,7 @@ impl Stage for Photograph {
             for &ev in &p.bracket_ev {
                 let t = t0 * 2f64.powf(ev);
                 let sensor = Sensor { seed: p.sensor.seed.wrapping_add(records.len() as u64), ..p.sensor.clone() };
-                let photo = synth::photograph(&p.camera, lamp, &p.reflectances, t, &p.layout, &sensor)?;
+                let photo = synth::photograph_lit(&p.camera, lamp, &p.reflectances, t, &p.layout, &sensor, p.illumination_gradient)?;
                 let file = format!("photo_{name}_{ev:+}ev.{}", p.format.extension());
                 photo.write(&ctx.out_dir().join(&file), p.format)?;
                 records.push(PhotoRecord { file, lamp: name.clone(), exposure: t, corners: p.layout.corners });
@@ -111,6 +119,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         sensor: Sensor { shot_noise: s.noise.shot, read_noise: s.noise.read, response: s.response.curve(), seed: s.seed },
         format: s.format,
         layout: Layout { width, height, corners: default_corners(width, height) },
+        illumination_gradient: s.illumination_gradient,
     };
     p.add("photograph", Box::new(Photograph { params }), vec![]);
     Ok(())
