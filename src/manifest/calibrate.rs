@@ -20,6 +20,8 @@
 //!   chart: ohta                    # or babelcolor, or {csv: my_chart.csv}: your chart's 24 measured spectra
 //!   response: {greys: {order: 5}}  # {given: srgb} / {bracket: {smoothness: 20}}
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
+//!                                  # a prior leaves out the photographed camera's near-twins: exclude_within: 0.05 (default),
+//!                                  # and files by name: exclude: [FILE] (a name not in the directory is an error)
 //!   smoothness: none               # cross_validated / {fixed: {tau: 1e-4}}
 //!   wavelengths: [400, 720, 10]
 //!   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # optional, report only
