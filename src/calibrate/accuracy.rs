@@ -122,7 +122,7 @@ pub fn photographs(trial: &Trial) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>
             *v = (v.clamp(0.0, 1.0) * 255.0).round() / 255.0;
         }
         photo.bits = 8;
-        inputs.push(PhotoInput { path: format!("photo {} (lamp {})", l + 1, l + 1).into(), lamp: lamp.clone(), exposure: t, corners: layout.corners });
+        inputs.push(PhotoInput { path: format!("photo {} (lamp {})", l + 1, l + 1).into(), lamp: lamp.clone(), exposure: t, corners: layout.corners, mosaic: None });
         images.push(photo);
     }
     Ok((inputs, images))

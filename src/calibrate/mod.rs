@@ -3,6 +3,7 @@
 
 pub mod accuracy;
 pub mod basis;
+pub mod bracket;
 pub mod calibration;
 pub mod cameras;
 pub mod chart;
@@ -10,9 +11,12 @@ pub mod colour_matrix;
 pub mod families;
 pub mod grid;
 pub mod homography;
+pub mod illumination;
 pub mod model_selection;
+pub mod mosaic;
 pub mod photo;
 pub mod qp;
+pub mod refine;
 pub mod response;
 pub mod response_fit;
 pub mod sensitivity_fit;

@@ -13,14 +13,19 @@
 //!   size: [480, 330]
 //!   seed: 1
 //!   scene: {truth: {scene.materials.ball.phong.exponent: 180}, spp: 1024}   # also the scene: `super::scene_photo`
+//!   illumination_gradient: 0.1     # light 10 % brighter at the chart's left edge than its right (even by default)
 //! calibrate:
 //!   photos: photograph             # or {files: [{file: a.png, lamp: A, exposure: 1.0, corners: [[x,y] ×4]}]}
-//!   chart: ohta
+//!                                  #   a raw mosaic saved as one channel: add mosaic: {pattern: RGGB} (BGGR, GRBG, GBRG)
+//!   chart: ohta                    # or babelcolor, or {csv: my_chart.csv}: your chart's 24 measured spectra
 //!   response: {greys: {order: 5}}  # {given: srgb} / {bracket: {smoothness: 20}}
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
+//!                                  # a prior leaves out the photographed camera's near-twins: exclude_within: 0.05 (default),
+//!                                  # and files by name: exclude: [FILE] (a name not in the directory is an error)
 //!   smoothness: none               # cross_validated / {fixed: {tau: 1e-4}}
 //!   wavelengths: [400, 720, 10]
 //!   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # optional, report only
+//!   illumination: fitted_gradient  # divide out a linear light gradient fitted from within-patch slopes (`even` by default)
 //! ```
 //!
 //! Ranges: a photograph's `size` is at least 60 × 40 (a readable chart) and within the
@@ -33,11 +38,13 @@
 //! exist and read.
 
 use serde::{Deserialize, Serialize};
-use serde_saphyr::Spanned;
+use serde_saphyr::{Location, Spanned};
 
+use super::chart::ChartSource;
 use super::check::{Check, CheckCx};
 use super::reads::Reads;
 use crate::calibrate::basis::{Basis, BasisKind};
+use crate::calibrate::cameras::{LeftOut, distance};
 use crate::calibrate::grid::Grid;
 use crate::calibrate::model_selection::{Candidate, default_candidates};
 use crate::calibrate::photo::Format;
@@ -94,8 +101,8 @@ pub struct PhotographSection {
     /// Lamps (names in `spectra:`), one photograph (or bracket) each.
     pub lamps: Vec<Spanned<String>>,
     /// Which chart reflectances to photograph.
-    #[serde(default = "default_chart")]
-    pub chart: ChartSet,
+    #[serde(default = "default_chart_source")]
+    pub chart: ChartSource,
     /// The brightest patch value as a fraction of clipping, at 0 EV.
     #[serde(default = "default_white_level")]
     pub white_level: f64,
@@ -119,6 +126,10 @@ pub struct PhotographSection {
     /// A photograph of the scene as well (`super::scene_photo`).
     #[serde(default)]
     pub scene: Option<super::scene_photo::ScenePhotoSection>,
+    /// Light falling across the chart's width by this fraction (0.1: 10 % brighter at the
+    /// left edge than at the right), 0 ≤ g < 1; even by default.
+    #[serde(default)]
+    pub illumination_gradient: f64,
 }
 
 /// One real photograph given to the calibration.
@@ -134,6 +145,17 @@ pub struct PhotoFile {
     pub exposure: f64,
     /// The patch grid's outer corners (pixels): by dark skin, bluish green, black, white.
     pub corners: Spanned<[[f64; 2]; 4]>,
+    /// The file is a raw Bayer mosaic saved as one channel: demosaic it (bilinear).
+    #[serde(default)]
+    pub mosaic: Option<MosaicSpec>,
+}
+
+/// The `mosaic:` entry of a photo file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MosaicSpec {
+    /// The colours of the top-left 2 × 2 cell, left to right, top to bottom.
+    pub pattern: crate::calibrate::mosaic::Pattern,
 }
 
 /// Where the calibration's photographs come from.
@@ -172,9 +194,14 @@ pub enum BasisSpec {
         components: usize,
         /// A directory of camera CSVs (relative to the manifest).
         cameras: Spanned<String>,
-        /// File names in it to leave out (the camera under test, when it is known).
+        /// File names in it to leave out by hand.
         #[serde(default)]
-        exclude: Vec<String>,
+        exclude: Vec<Spanned<String>>,
+        /// Leave out every camera within this [distance](crate::calibrate::cameras::distance)
+        /// of the photographed camera, when it is known (`photos: photograph`'s camera, or
+        /// `reference_camera`).
+        #[serde(default = "default_twin_distance")]
+        exclude_within: f64,
     },
     /// The basis chosen by the data (`calibrate::model_selection`): nine boxes, eight
     /// Gaussians, fine 10 nm with cross-validated smoothness and, with `cameras`, the prior
@@ -183,9 +210,13 @@ pub enum BasisSpec {
         /// A directory of camera CSVs for the prior candidates (none: no prior candidates).
         #[serde(default)]
         cameras: Option<Spanned<String>>,
-        /// File names in it to leave out.
+        /// File names in it to leave out by hand.
         #[serde(default)]
-        exclude: Vec<String>,
+        exclude: Vec<Spanned<String>>,
+        /// Leave out every camera within this distance of the photographed camera, as for
+        /// the prior.
+        #[serde(default = "default_twin_distance")]
+        exclude_within: f64,
     },
 }
 
@@ -218,9 +249,9 @@ pub enum ResponseModeSpec {
 pub struct CalibrateSection {
     /// The photographs.
     pub photos: PhotoSource,
-    /// The chart's reflectance set.
-    #[serde(default = "default_chart")]
-    pub chart: ChartSet,
+    /// The chart's reflectances: a set, or the user's measured chart.
+    #[serde(default = "default_chart_source")]
+    pub chart: ChartSource,
     /// How to find the response curve.
     pub response: ResponseModeSpec,
     /// The sensitivity basis.
@@ -234,8 +265,18 @@ pub struct CalibrateSection {
     /// First, last and step wavelength of the solve grid (nm); 400, 720, 10 by default.
     #[serde(default)]
     pub wavelengths: Option<Spanned<[f64; 3]>>,
+    /// `fitted_gradient`: fit the light's gradient across the chart and divide it out;
+    /// `even` by default.
+    #[serde(default)]
+    pub illumination: crate::calibrate::calibration::Illumination,
 }
 
+fn default_twin_distance() -> f64 {
+    crate::calibrate::cameras::TWIN_DISTANCE
+}
+fn default_chart_source() -> ChartSource {
+    ChartSource::Ohta
+}
 fn default_chart() -> ChartSet {
     ChartSet::Ohta
 }
@@ -359,19 +400,58 @@ impl BasisSpec {
     }
 
     /// The prior's training cameras (none for the other kinds, and for `auto` without
-    /// `cameras`): every camera CSV of its directory but the excluded, read.
-    pub fn training(&self, reads: &mut Reads) -> Result<Vec<Sensitivities>, String> {
-        let (cameras, exclude) = match self {
-            BasisSpec::Prior { cameras, exclude, .. } => (cameras, exclude),
-            BasisSpec::Auto { cameras: Some(cameras), exclude } => (cameras, exclude),
-            _ => return Ok(Vec::new()),
+    /// `cameras`): every camera CSV of its
+    /// directory, read, but those `exclude` names and those within `exclude_within` of
+    /// `truth` (the photographed camera, when known, with the grid the distance is measured
+    /// on). A name in `exclude` that is not a file
+    /// there is an error at the name, with the closest file name.
+    pub fn training(&self, reads: &mut Reads, truth: Option<(&Sensitivities, &Grid)>) -> Result<Training, (Option<Location>, String)> {
+        let (cameras, exclude, exclude_within) = match self {
+            BasisSpec::Prior { cameras, exclude, exclude_within, .. } | BasisSpec::Auto { cameras: Some(cameras), exclude, exclude_within } => (cameras, exclude, *exclude_within),
+            _ => return Ok(Training::default()),
         };
-        let files = reads.camera_files(&cameras.value)?;
-        if let Some(e) = exclude.iter().find(|e| !files.iter().any(|f| f.file_name().is_some_and(|n| n.to_string_lossy() == **e))) {
-            return Err(format!("`exclude` names {e:?}, which is not a camera file of {}", cameras.value));
+        let files = reads.camera_files(&cameras.value).map_err(|e| (Some(cameras.referenced), e))?;
+        let names: Vec<String> = files.iter().map(|f| f.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())).collect();
+        if let Some(e) = exclude.iter().find(|e| !names.contains(&e.value)) {
+            let closest = names.iter().max_by(|a, b| strsim::jaro_winkler(&e.value, a).total_cmp(&strsim::jaro_winkler(&e.value, b)));
+            let hint = closest.map(|c| format!("; did you mean {c:?}?")).unwrap_or_default();
+            return Err((Some(e.referenced), format!("`exclude` names {:?}, which is not a camera file of {}{hint}", e.value, cameras.value)));
         }
-        let kept = files.iter().filter(|f| !f.file_name().is_some_and(|n| exclude.iter().any(|e| n.to_string_lossy() == *e)));
-        kept.map(|f| Sensitivities::read_csv(f).map_err(|e| format!("{e:#}"))).collect()
+        let mut training = Training::default();
+        for (file, name) in files.iter().zip(names) {
+            if exclude.iter().any(|e| e.value == name) {
+                training.left_out.push(LeftOut { file: name, distance: None });
+                continue;
+            }
+            let camera = Sensitivities::read_csv(file).map_err(|e| (None, format!("{e:#}")))?;
+            match truth.map(|(t, grid)| distance(t, &camera, grid)) {
+                Some(d) if d <= exclude_within => training.left_out.push(LeftOut { file: name, distance: Some(d) }),
+                _ => training.cameras.push(camera),
+            }
+        }
+        Ok(training)
+    }
+}
+
+/// A prior's training set and the camera files left out of it.
+#[derive(Debug, Default)]
+pub struct Training {
+    /// The cameras kept.
+    pub cameras: Vec<Sensitivities>,
+    /// The files left out, by name or by their distance from the photographed camera.
+    pub left_out: Vec<LeftOut>,
+}
+
+impl CalibrateSection {
+    /// The photographed camera's true sensitivities, when the manifest knows them: the
+    /// `photograph` stage's camera with `photos: photograph`, else `reference_camera`. Read
+    /// quietly: the sections' own checks report a file that does not read.
+    pub fn truth(&self, photograph: Option<&PhotographSection>, reads: &mut Reads) -> Option<Sensitivities> {
+        let file = match (&self.photos, photograph) {
+            (PhotoSource::Photograph, Some(p)) => &p.camera,
+            _ => self.reference_camera.as_ref()?,
+        };
+        Sensitivities::read_csv(&reads.file(&file.value).ok()?).ok()
     }
 }
 
@@ -400,12 +480,16 @@ fn check_covered(cx: &mut CheckCx, name: &Spanned<String>, grid: &Grid, what: &s
 impl Check for PhotographSection {
     fn check(&self, cx: &mut CheckCx) {
         cx.sensitivities(&self.camera, "photograph.camera");
+        self.chart.check("photograph", cx);
         if cx.not_empty("photograph.lamps", &self.lamps, "one lamp at least") {
             for lamp in &self.lamps {
                 cx.spectrum_ref(lamp);
             }
         }
         cx.positive("photograph.white_level", self.white_level);
+        if !(0.0..1.0).contains(&self.illumination_gradient) {
+            cx.error_path("photograph.illumination_gradient", format!("photograph.illumination_gradient: {} must be ≥ 0 and < 1 (0.1 is 10 % across the chart)", self.illumination_gradient));
+        }
         cx.not_empty("photograph.bracket_ev", &self.bracket_ev, "one value at least (0 for a single photograph)");
         cx.non_negative("photograph.noise.shot", self.noise.shot);
         cx.non_negative("photograph.noise.read", self.noise.read);
@@ -428,21 +512,21 @@ impl CalibrateSection {
                 None
             }
         };
-        let training = match self.basis.training(cx.reads()) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                cx.error_path("calibrate.basis", format!("calibrate.basis: {e}"));
-                None
+        let truth = self.truth(photograph, cx.reads());
+        match self.basis.training(cx.reads(), truth.as_ref().zip(grid.as_ref())) {
+            Ok(training) => {
+                if let Some(grid) = &grid {
+                    let kinds = match self.basis.kind() {
+                        Some(kind) => vec![kind],
+                        None => self.basis.candidates(training.cameras.len()).into_iter().map(|c| c.basis).collect(),
+                    };
+                    for kind in &kinds {
+                        check_basis(cx, "calibrate.basis", kind, grid, &training.cameras);
+                    }
+                }
             }
-        };
-        if let (Some(grid), Some(training)) = (&grid, &training) {
-            let kinds = match self.basis.kind() {
-                Some(kind) => vec![kind],
-                None => self.basis.candidates(training.len()).into_iter().map(|c| c.basis).collect(),
-            };
-            for kind in &kinds {
-                check_basis(cx, "calibrate.basis", kind, grid, training);
-            }
+            Err((Some(at), e)) => cx.error_at(&at, format!("calibrate.basis: {e}")),
+            Err((None, e)) => cx.error_path("calibrate.basis", format!("calibrate.basis: {e}")),
         }
         match &self.response {
             ResponseModeSpec::Given(r) => {
@@ -465,6 +549,7 @@ impl CalibrateSection {
         if let Some(f) = &self.reference_camera {
             cx.sensitivities(f, "calibrate.reference_camera");
         }
+        self.chart.check("calibrate", cx);
         match &self.photos {
             PhotoSource::Files(list) => {
                 cx.not_empty("calibrate.photos.files", list, "one photograph at least");

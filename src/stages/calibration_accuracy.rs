@@ -167,6 +167,7 @@ impl CalibrationAccuracy {
                     reflectances: p.reflectances.clone(),
                     training: training.clone(),
                     candidates: Vec::new(),
+                    illumination: Default::default(),
                 })
                 .collect();
             let trial = Trial { truth, lamps: &ph.lamps.1, reflectances: &p.reflectances, noise: ph.noise, seed: 1_000_000 + k as u64 };
