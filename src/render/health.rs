@@ -116,7 +116,7 @@ mod tests {
         let health = |strategy| {
             let mut b = SceneBuilder::default();
             let grey = b.material("grey", Material::lambertian(flat(0.5))).unwrap();
-            b.shape("floor", floor.clone(), grey, None).unwrap();
+            b.shape("floor", floor, grey, None).unwrap();
             let lamp = Emitter { radiance: flat(1e6), two_sided: true };
             // Above and behind the camera, which looks straight down at the floor.
             b.shape("lamp", Shape::Sphere(Sphere { center: DVec3::new(0.0, 1.0, 0.0), radius: 0.2 }), grey, Some(&lamp)).unwrap();

@@ -221,6 +221,9 @@ impl SceneBuilder {
     }
 }
 
+/// A spectrum with the name a report gives it.
+pub type Named = (String, Spectrum);
+
 /// A built scene.
 pub struct Scene {
     /// Every shape, in the order added.
@@ -292,7 +295,7 @@ impl Scene {
     /// material's second), and the spectra of the emitters and delta lights (`emitter 1`,
     /// `spot light 1`): the light this scene can produce is an emitter's times products of
     /// reflectances ([`crate::spectrum::bin_choice`]).
-    pub fn named_spectra(&self) -> (Vec<(String, Spectrum)>, Vec<(String, Spectrum)>) {
+    pub fn named_spectra(&self) -> (Vec<Named>, Vec<Named>) {
         let mut reflectances = Vec::new();
         for (name, m) in self.material_names.iter().zip(&self.materials) {
             let r = m.reflectances();
