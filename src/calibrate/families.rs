@@ -4,13 +4,10 @@
 //! A camera's family is every camera of the same maker and every camera whose curves are
 //! within [`TWIN_DISTANCE`] of it; the whole family leaves the prior together.
 
-use super::accuracy::scaled_rel_error;
+pub use super::cameras::TWIN_DISTANCE;
+use super::cameras::distance;
 use super::grid::Grid;
 use crate::spectrum::Sensitivities;
-
-/// Two cameras closer than this (largest per-channel relative RMSE after the best scale, on
-/// the calibration grid) are twins: the "within 5 %".
-pub const TWIN_DISTANCE: f64 = 0.05;
 
 /// The maker in a camera file name `<source>_<maker>_<model>.csv` (the convention of
 /// `data/cameras/`, e.g. `rawtoaces_sony_ilce_7m3.csv` → `sony`); a name without two
@@ -24,16 +21,11 @@ pub fn maker(file_name: &str) -> &str {
     }
 }
 
-/// Distance between two cameras: the largest over channels of min_k ‖k a − b‖/‖b‖ on `grid`.
-pub fn distance(a: &Sensitivities, b: &Sensitivities, grid: &Grid) -> f64 {
-    (0..3).map(|c| scaled_rel_error(&grid.sample(&a.channels[c]), &grid.sample(&b.channels[c]))).fold(0.0, f64::max)
-}
-
 /// Whether each camera of `cameras` (`(file name, curves)`) is in the family of camera `k`
 /// (itself included): the same maker, or within [`TWIN_DISTANCE`].
 pub fn family(k: usize, cameras: &[(String, Sensitivities)], grid: &Grid) -> Vec<bool> {
     let (name, truth) = &cameras[k];
-    cameras.iter().map(|(n, c)| maker(n) == maker(name) || distance(c, truth, grid) <= TWIN_DISTANCE).collect()
+    cameras.iter().map(|(n, c)| maker(n) == maker(name) || distance(truth, c, grid) <= TWIN_DISTANCE).collect()
 }
 
 #[cfg(test)]
@@ -64,7 +56,7 @@ mod tests {
         let k = index("rawtoaces_canon_eos_200d.csv");
         let fam = family(k, &cameras, &grid);
         for (i, (n, c)) in cameras.iter().enumerate() {
-            let want = maker(n) == "canon" || distance(c, &cameras[k].1, &grid) <= TWIN_DISTANCE;
+            let want = maker(n) == "canon" || distance(&cameras[k].1, c, &grid) <= TWIN_DISTANCE;
             assert_eq!(fam[i], want, "{n}");
         }
         assert!(fam[index("rawtoaces_canon_eos_200d_ii.csv")] && !fam[index("rawtoaces_hasselblad_l1d_20c.csv")]);

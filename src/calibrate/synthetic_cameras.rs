@@ -83,7 +83,7 @@ pub fn cameras() -> Vec<(String, Sensitivities)> {
 mod tests {
     use super::*;
     use crate::calibrate::cameras::camera_files;
-    use crate::calibrate::families::{TWIN_DISTANCE, distance};
+    use crate::calibrate::cameras::{TWIN_DISTANCE, distance};
     use crate::calibrate::grid::Grid;
     use std::path::Path;
 
@@ -98,7 +98,7 @@ mod tests {
         assert_eq!(synthetic.len(), 6);
         for (name, cam) in &synthetic {
             assert!(cam.channels.iter().all(|c| grid.sample(c).iter().all(|v| *v >= 0.0) && c.max_value() > 0.1), "{name}");
-            let nearest = measured.iter().map(|m| distance(cam, m, &grid)).fold(f64::INFINITY, f64::min);
+            let nearest = measured.iter().map(|m| distance(m, cam, &grid)).fold(f64::INFINITY, f64::min);
             assert!(nearest > 4.0 * TWIN_DISTANCE, "{name}: nearest measured camera at {nearest}");
         }
     }
