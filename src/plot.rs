@@ -77,6 +77,9 @@ pub enum Mark {
     Crosses,
     /// A filled triangle at each point: a third set of points.
     Triangles,
+    /// A translucent area enclosed by the points in order: a band, its lower edge left to
+    /// right and then its upper edge right to left.
+    Band,
 }
 
 impl Mark {
@@ -315,6 +318,7 @@ impl Plot {
                 Mark::Dots => chart.draw_series(points.map(|p| Circle::new(p, 3, colour.filled())))?,
                 Mark::Crosses => chart.draw_series(points.map(|p| Cross::new(p, 4, colour.stroke_width(2))))?,
                 Mark::Triangles => chart.draw_series(points.map(|p| TriangleMarker::new(p, 4, colour.filled())))?,
+                Mark::Band => chart.draw_series(std::iter::once(Polygon::new(points.collect::<Vec<_>>(), colour.mix(0.2).filled())))?,
             };
             if !s.name.is_empty() {
                 drawn.label(self.legend_text(s));
@@ -333,6 +337,9 @@ impl Plot {
                     }
                     Mark::Triangles => {
                         drawn.legend(move |(x, y)| TriangleMarker::new((x + 9, y), 4, colour.filled()));
+                    }
+                    Mark::Band => {
+                        drawn.legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 18, y + 4)], colour.mix(0.2).filled()));
                     }
                 }
             }

@@ -57,6 +57,12 @@ pub struct Errors {
     /// Mean ΔE00 between the recovered and the true camera after each one's fitted
     /// camera-to-XYZ matrix, on the chart under the evaluation lamp.
     pub delta_e00: f64,
+    /// Per channel, the fraction of wavelengths at which the true curve, scaled onto the fit
+    /// ([`scaled_onto`]), lies inside the fit's 95 % band ([`super::band`]).
+    pub band_coverage: [f64; 3],
+    /// Whether the residuals exceed what the noise explains ([`super::misfit`]); `None`
+    /// when the noise is not known (noise-free trials).
+    pub outside: Option<bool>,
 }
 
 /// Simulates the photographs, fits, and measures the errors against `truth` under `eval`.
@@ -80,7 +86,13 @@ pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, e
                     })
                 })
                 .collect();
-            Observation { lamp: grid.sample(lamp), exposure: 1.0, valid: vec![[true; 3]; clean.len()], rgb }
+            Observation {
+                lamp: grid.sample(lamp),
+                exposure: 1.0,
+                valid: vec![[true; 3]; clean.len()],
+                noise: Some(vec![[trial.noise * top; 3]; clean.len()]),
+                rgb,
+            }
         })
         .collect();
     let fit = sensitivity_fit::fit(grid, &chart, &observations, basis, smoothness)?;
@@ -90,13 +102,15 @@ pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, e
 /// The errors of a fit against `truth` under `eval`.
 pub fn errors(truth: &Sensitivities, fit: &SensitivityFit, grid: &Grid, reflectances: &[Spectrum], eval: &Spectrum) -> anyhow::Result<Errors> {
     let curve_rel_rmse = std::array::from_fn(|c| scaled_rel_error(&fit.channels[c].curve, &grid.sample(&truth.channels[c])));
+    let band_coverage = std::array::from_fn(|c| fit.channels[c].band.coverage(&scaled_onto(&grid.sample(&truth.channels[c]), &fit.channels[c].curve)));
+    let outside = super::misfit::test(fit).map(|m| m.outside);
     let curve = |c: usize| grid.to_spectrum(fit.channels[c].curve.clone());
     let recovered = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
     let want = synth::signals(truth, eval, reflectances, 1.0);
     let got = synth::signals(&recovered, eval, reflectances, 1.0);
     let (prediction_rel, prediction_angle_deg) = prediction_errors(&want, &got);
     let delta_e00 = colour_error(&want, &got, reflectances, eval)?;
-    Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg, delta_e00 })
+    Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg, delta_e00, band_coverage, outside })
 }
 
 /// Image size of the photographed trials: the `photograph` stage's default.
@@ -122,7 +136,7 @@ pub fn photographs(trial: &Trial) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>
             *v = (v.clamp(0.0, 1.0) * 255.0).round() / 255.0;
         }
         photo.bits = 8;
-        inputs.push(PhotoInput { path: format!("photo {} (lamp {})", l + 1, l + 1).into(), lamp: lamp.clone(), exposure: t, corners: layout.corners, mosaic: None });
+        inputs.push(PhotoInput { path: format!("photo {} (lamp {})", l + 1, l + 1).into(), lamp: lamp.clone(), exposure: t, corners: layout.corners, mosaic: None, flat_field: None });
         images.push(photo);
     }
     Ok((inputs, images))
@@ -155,6 +169,14 @@ pub fn colour_error(a: &[[f64; 3]], b: &[[f64; 3]], reflectances: &[Spectrum], l
     };
     let (la, lb) = (corrected(a)?, corrected(b)?);
     Ok(la.iter().zip(&lb).map(|(x, y)| x.delta_e2000(*y)).sum::<f64>() / la.len() as f64)
+}
+
+/// `truth` times the k that minimises ‖k t − f‖: a known camera in the units of a fit (the
+/// exposure and lamp power of a real capture are relative).
+pub fn scaled_onto(truth: &[f64], fitted: &[f64]) -> Vec<f64> {
+    let tt: f64 = truth.iter().map(|t| t * t).sum();
+    let k = fitted.iter().zip(truth).map(|(f, t)| f * t).sum::<f64>() / tt.max(f64::MIN_POSITIVE);
+    truth.iter().map(|t| k * t).collect()
 }
 
 /// min_k ‖k f − t‖ / ‖t‖.

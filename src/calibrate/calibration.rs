@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context as _;
 use serde::{Deserialize, Serialize};
 
 use super::basis::{Basis, BasisKind};
@@ -12,6 +13,7 @@ use super::chart::{self, ChartLocation, NEUTRALS, Orientation, PatchSample};
 use super::grid::Grid;
 use super::model_selection::{self, Candidate, Selection};
 use super::illumination::Gradient;
+use super::misfit::{self, Misfit};
 use super::mosaic::{self, Pattern};
 use super::photo::Photo;
 use super::refine::{self, Placement};
@@ -61,6 +63,10 @@ pub struct PhotoInput {
     /// ([`mosaic`]); `None` for a colour image.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mosaic: Option<Pattern>,
+    /// A photograph of a grey card in the chart's place, under the same light, from the same
+    /// camera position and with the same settings ([`Illumination::FlatField`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flat_field: Option<PathBuf>,
 }
 
 /// Everything the calibration needs beside the photographs.
@@ -96,6 +102,10 @@ pub enum Illumination {
     Even,
     /// A linear gradient fitted from within-patch slopes and divided out ([`Gradient`]).
     FittedGradient,
+    /// Each photograph divided, pixel by pixel, by the linear values of its flat field (a
+    /// grey card in the chart's place, [`PhotoInput::flat_field`]) scaled to mean 1 over the
+    /// patches: any shape of light, not only a plane, at the cost of one more photograph.
+    FlatField,
 }
 
 impl Illumination {
@@ -158,6 +168,9 @@ pub struct Calibration {
     pub basis: BasisKind,
     /// With `basis: auto`, every candidate's held-out errors and why the winner won.
     pub selection: Option<Selection>,
+    /// Whether the residuals exceed what the patches' noise explains ([`misfit`]): the
+    /// camera is outside what the basis (the prior) can represent.
+    pub misfit: Option<Misfit>,
     /// Photographs left out as too dark or clipped ([`bracket`]); `photos` holds the others.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub dropped: Vec<Dropped>,
@@ -221,9 +234,10 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
     let mut observations = Vec::new();
     for ((p, (photo, codes, refined_corners, location)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
         let lin: Vec<Vec<[f64; 3]>> = codes.iter().map(|px| px.iter().map(|v| std::array::from_fn(|c| response[c].to_linear(v[c]))).collect()).collect();
-        let gradient = match settings.illumination {
-            Illumination::Even => None,
-            Illumination::FittedGradient => Some(Gradient::fit(&lin, &location.positions(photo)).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?),
+        let (gradient, lin) = match settings.illumination {
+            Illumination::Even => (None, lin),
+            Illumination::FittedGradient => (Some(Gradient::fit(&lin, &location.positions(photo)).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?), lin),
+            Illumination::FlatField => (None, flat_fielded(p, photo, location, &response, lin)?),
         };
         let linear: Vec<PatchSample> = lin
             .iter()
@@ -246,6 +260,7 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
             exposure: p.exposure,
             rgb: linear.iter().map(|s| s.mean).collect(),
             valid: flags.iter().map(|f| f.map(|f| f == Flag::Ok)).collect(),
+            noise: Some(linear.iter().map(misfit::patch_noise).collect()),
         });
         out.push(PhotoPatches {
             file: p.path.display().to_string(),
@@ -269,7 +284,33 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
     let fit = sensitivity_fit::fit(&settings.grid, &reflectances, &observations, &basis, &smoothness)?;
     let curve = |c: usize| settings.grid.to_spectrum(fit.channels[c].curve.clone());
     let sensitivities = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
-    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), basis: kind, selection, dropped })
+    let misfit = misfit::test(&fit);
+    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), basis: kind, selection, dropped, misfit })
+}
+
+/// `lin` (each patch's linear pixel values) divided by the light the flat field of `p`
+/// shows at the same pixels, scaled to mean 1 per channel over all the patches' pixels
+/// ([`Illumination::FlatField`]). The flat goes through the photograph's response.
+fn flat_fielded(p: &PhotoInput, photo: &Photo, location: &ChartLocation, response: &[ResponseCurve; 3], lin: Vec<Vec<[f64; 3]>>) -> anyhow::Result<Vec<Vec<[f64; 3]>>> {
+    let file = p.flat_field.as_ref().with_context(|| format!("{}: `illumination: flat_field` needs a flat field for every photograph", p.path.display()))?;
+    let at = |e: anyhow::Error| anyhow::anyhow!("{} (flat field of {}): {e:#}", file.display(), p.path.display());
+    let flat = mosaic::prepare(Photo::read(file).map_err(at)?, p.mosaic).map_err(at)?;
+    anyhow::ensure!(
+        (flat.width, flat.height) == (photo.width, photo.height),
+        "{}: the flat field is {}×{} but its photograph {} is {}×{}; photograph the grey card from the same place with the same camera settings",
+        file.display(),
+        flat.width,
+        flat.height,
+        p.path.display(),
+        photo.width,
+        photo.height
+    );
+    let light: Vec<Vec<[f64; 3]>> = location.pixels(&flat, |v, c| response[c].to_linear(v as f64)).map_err(at)?;
+    let n = light.iter().map(Vec::len).sum::<usize>() as f64;
+    let mean: [f64; 3] = std::array::from_fn(|c| light.iter().flatten().map(|v| v[c]).sum::<f64>() / n);
+    let dark = light.iter().position(|px| px.iter().any(|v| (0..3).any(|c| v[c] <= 1e-3 * mean[c])));
+    anyhow::ensure!(dark.is_none(), "{}: the flat field is black under patch {} of the chart; it must be a grey card lit like the chart", file.display(), dark.map_or(0, |k| k + 1));
+    Ok(lin.into_iter().zip(&light).map(|(px, l)| px.iter().zip(l).map(|(v, e)| std::array::from_fn(|c| v[c] * mean[c] / e[c])).collect()).collect())
 }
 
 /// The frames too dark or clipped to use ([`bracket`]), each with a warning; an error when
@@ -386,7 +427,7 @@ mod tests {
         let photo = synth::photograph(&cam, &lamp, &chart(), t, &layout, &sensor).unwrap();
         let path = dir.join(format!("{name}.{}", format.extension()));
         photo.write(&path, format).unwrap();
-        PhotoInput { path, lamp, exposure: t, corners: CORNERS, mosaic: None }
+        PhotoInput { path, lamp, exposure: t, corners: CORNERS, mosaic: None, flat_field: None }
     }
 
     fn settings(response: ResponseMode) -> Settings {
@@ -549,6 +590,38 @@ mod tests {
             cal.photos[0].linear.iter().zip(&reference.photos[0].linear).flat_map(|(a, b)| (0..3).map(move |c| (a.mean[c] / b.mean[c] - 1.0).abs())).fold(0.0, f64::max)
         };
         assert!(worst(&raw) > 0.035 && worst(&fitted) < 0.01, "uneven {} → fitted {}", worst(&raw), worst(&fitted));
+    }
+
+    /// The same unevenly lit chart with a grey card photographed in its place under the same
+    /// light (`illumination: flat_field`): dividing by it gives the evenly lit chart's patch
+    /// values; a flat of another size is refused with both sizes named.
+    #[test]
+    fn a_flat_field_divides_out_the_light() {
+        let dir = tempfile::tempdir().unwrap();
+        let even = shoot(dir.path(), "even", "D65", 0.8, ResponseCurve::Srgb, Format::Png16);
+        let cam = testdata::camera("rawtoaces_nikon_d5100.csv");
+        let layout = Layout { width: 320, height: 220, corners: CORNERS };
+        let sensor = |seed| Sensor { shot_noise: 0.01, read_noise: 0.002, response: ResponseCurve::Srgb, seed };
+        let shot = |name: &str, chart: &[Spectrum], layout: &Layout, seed| {
+            let path = dir.path().join(name);
+            synth::photograph_lit(&cam, &even.lamp, chart, even.exposure, layout, &sensor(seed), 0.1).unwrap().write(&path, Format::Png16).unwrap();
+            path
+        };
+        let grey = vec![Spectrum::new(vec![300.0, 900.0], vec![0.5, 0.5], crate::spectrum::Outside::Hold).unwrap(); chart::PATCHES];
+        let uneven = PhotoInput { path: shot("lit.png", &chart(), &layout, 3), flat_field: Some(shot("card.png", &grey, &layout, 4)), ..even.clone() };
+        let mut given = settings(ResponseMode::Given(ResponseCurve::Srgb));
+        let reference = calibrate(std::slice::from_ref(&even), &given).unwrap();
+        given.illumination = Illumination::FlatField;
+        let flat = calibrate(std::slice::from_ref(&uneven), &given).unwrap();
+        let worst = flat.photos[0].linear.iter().zip(&reference.photos[0].linear).flat_map(|(a, b)| (0..3).map(move |c| (a.mean[c] / b.mean[c] - 1.0).abs())).fold(0.0, f64::max);
+        assert!(worst < 0.01, "flat-fielded patches off by {worst}");
+        let wider = Layout { width: 330, height: 230, ..layout };
+        let wrong = PhotoInput { flat_field: Some(shot("wider_card.png", &grey, &wider, 4)), ..uneven.clone() };
+        let e = format!("{:#}", calibrate(&[wrong], &given).unwrap_err());
+        assert!(e.contains("wider_card.png") && e.contains("330×230") && e.contains("320×220"), "{e}");
+        let none = PhotoInput { flat_field: None, ..uneven };
+        let e = format!("{:#}", calibrate(&[none], &given).unwrap_err());
+        assert!(e.contains("needs a flat field"), "{e}");
     }
 
     #[test]

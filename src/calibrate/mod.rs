@@ -2,6 +2,7 @@
 //! response curve, and spectral sensitivities.
 
 pub mod accuracy;
+pub mod band;
 pub mod basis;
 pub mod bracket;
 pub mod calibration;
@@ -12,14 +13,17 @@ pub mod families;
 pub mod grid;
 pub mod homography;
 pub mod illumination;
+pub mod misfit;
 pub mod model_selection;
 pub mod mosaic;
 pub mod photo;
 pub mod qp;
+pub mod raw;
 pub mod refine;
 pub mod response;
 pub mod response_fit;
 pub mod sensitivity_fit;
+pub mod smoothness_floor;
 pub mod synth;
 pub mod synthetic_cameras;
 #[cfg(test)]

@@ -226,17 +226,11 @@ fn squares(obs: &Observation, predicted: &[[f64; 3]], k: f64, which: &dyn Fn(usi
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calibrate::cameras::camera_files;
-    use crate::calibrate::testdata;
+    use crate::calibrate::testdata::{self, measured};
     use nalgebra::DVector;
     use rand::SeedableRng;
     use rand_pcg::Pcg64;
-    use std::path::Path;
 
-    fn measured() -> Vec<Sensitivities> {
-        let files = camera_files(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras"))).unwrap();
-        files.iter().map(|f| Sensitivities::read_csv(f).unwrap()).collect()
-    }
 
     /// Chart values of `truth` (curves on the grid) under A and D65 with Gaussian noise of σ
     /// `noise` × the largest value.
@@ -250,7 +244,10 @@ mod tests {
                 let clean = predict(g, truth, &lamp, &chart);
                 let top = clean.iter().flatten().copied().fold(0.0, f64::max);
                 let rgb = clean.iter().map(|v| v.map(|x| x + noise * top * crate::calibrate::synth::normal(&mut rng))).collect();
-                Observation { lamp, exposure: 1.0, valid: vec![[true; 3]; chart.len()], rgb }
+                // The noise is not given: with it, fine + CV smooths to the noise's floor
+                // (`smoothness_floor`) and ties the Gaussian camera (0.365 % against the
+                // Gaussians' 0.372 %, within the noise), a tie the selection has no rule for.
+                Observation { lamp, exposure: 1.0, valid: vec![[true; 3]; chart.len()], rgb, noise: None }
             })
             .collect()
     }

@@ -1,6 +1,5 @@
-//! Photographs as the calibration reads them: PNG and TIFF (8 or 16 bit), JPEG, and linear
-//! OpenEXR, all as RGB code values. Raw files (DNG, CR2, NEF) are not read: convert them to
-//! a linear 16-bit TIFF or EXR first (e.g. `dcraw -4 -T` or `rawtherapee-cli`).
+//! Photographs as the calibration reads them: PNG and TIFF (8 or 16 bit), JPEG, linear
+//! OpenEXR, and camera raw files (DNG, CR2, NEF, ...: [`super::raw`]), all as RGB code values.
 
 use std::io::BufReader;
 use std::path::Path;
@@ -76,10 +75,17 @@ impl Photo {
         (self.bits <= 16).then_some(1.0)
     }
 
-    /// Reads `path`: OpenEXR by its `.exr` extension, anything else by its content.
+    /// Reads `path`: OpenEXR by its `.exr` extension, camera raw files by theirs
+    /// ([`super::raw::EXTENSIONS`]), anything else by its content.
     pub fn read(path: &Path) -> anyhow::Result<Photo> {
         let is_exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-        let photo = if is_exr { read_exr(path)? } else { read_raster(path)? };
+        let photo = if is_exr {
+            read_exr(path)?
+        } else if super::raw::is_raw(path) {
+            super::raw::read(path)?
+        } else {
+            read_raster(path)?
+        };
         anyhow::ensure!(photo.width > 0 && photo.height > 0, "{}: the image is empty", path.display());
         anyhow::ensure!(photo.pixels.iter().flatten().all(|v| v.is_finite()), "{}: the image has NaN or infinite pixels", path.display());
         Ok(photo)
@@ -112,7 +118,7 @@ fn read_raster(path: &Path) -> anyhow::Result<Photo> {
     let file = crate::userfile::open(path, MAX_PHOTO_BYTES)?;
     let reader = image::ImageReader::new(BufReader::new(file)).with_guessed_format().with_context(|| format!("reading {}", path.display()))?;
     let decoded = reader.decode().with_context(|| {
-        format!("{} is not a readable PNG, TIFF, JPEG or EXR image (raw camera files must be converted to 16-bit TIFF or EXR first)", path.display())
+        format!("{} is not a readable PNG, TIFF, JPEG or EXR image (camera raw files are read by their extension: .dng, .cr2, .nef, ...)", path.display())
     })?;
     let color = decoded.color();
     let bits = (8 * color.bytes_per_pixel() as u32) / color.channel_count() as u32;

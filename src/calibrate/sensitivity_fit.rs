@@ -22,6 +22,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use super::band::Band;
 use super::basis::Basis;
 use super::grid::Grid;
 
@@ -36,6 +37,9 @@ pub struct Observation {
     pub rgb: Vec<[f64; 3]>,
     /// Whether patch p is usable (not clipped, not near black) in each channel.
     pub valid: Vec<[bool; 3]>,
+    /// One standard deviation of each patch value's noise, when known (the misfit test of
+    /// [`super::misfit`] needs it).
+    pub noise: Option<Vec<[f64; 3]>>,
 }
 
 /// How much smoothness regularisation to use.
@@ -50,7 +54,8 @@ pub enum Smoothness {
         tau: f64,
     },
     /// τ chosen by leave-one-patch-out cross-validation: the best of 10⁻⁸ … 10⁻² in
-    /// decades, refined to the better half decade beside it.
+    /// decades, refined to the better half decade beside it; never below the floor the
+    /// noise model sets ([`super::smoothness_floor`]) when the noise is known.
     CrossValidated,
 }
 
@@ -61,15 +66,27 @@ pub struct ChannelFit {
     pub coefficients: Vec<f64>,
     /// The recovered curve F b_c on the grid.
     pub curve: Vec<f64>,
-    /// One standard deviation of the curve on the grid, from the linearised covariance of
-    /// the unconstrained regularised estimator with the residual variance as noise level
-    /// (it ignores the bias that regularisation and the non-negativity bound introduce).
+    /// One standard deviation of the curve on the grid under the posterior of the
+    /// linear-Gaussian model the fit is the mode of ([`super::band`]), with the residual
+    /// variance as noise level.
     pub uncertainty: Vec<f64>,
+    /// The 95 % band, F b̂ ± 1.96 `uncertainty`, clipped at zero.
+    pub band: Band,
+    /// The effective number of parameters tr H (H the hat matrix A M⁻¹ Aᵀ).
+    pub effective_parameters: f64,
+    /// Σ residual² / variance over the rows used, the variance the noise plus the model
+    /// floor ([`super::misfit::variance`]), when every observation's noise is known.
+    pub chi_square: Option<f64>,
     /// The relative regularisation weight used.
     pub tau: f64,
     /// Root-mean-square leave-one-patch-out prediction error relative to the largest
-    /// value, for the chosen τ (absent unless cross-validated).
+    /// value, for the τ cross-validation chose (absent unless cross-validated).
     pub cv_rms: Option<f64>,
+    /// The τ cross-validation chose, before the floor (absent unless cross-validated).
+    pub tau_cross_validated: Option<f64>,
+    /// The least τ the noise model allows ([`super::smoothness_floor`]); τ is the larger of
+    /// it and the cross-validated one. Absent unless cross-validated with known noise.
+    pub tau_floor: Option<f64>,
     /// Singular values of A = G F, normalised by the largest, in decreasing order.
     pub singular_values: Vec<f64>,
     /// σ_max/σ_min of A; absent when A is singular.
@@ -177,6 +194,9 @@ fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observati
         super::qp::solve(&p, &q, f, None)
     };
 
+    // Residuals are relative to `scale`, so is each value's noise.
+    let noise: Option<Vec<f64>> = rows.iter().map(|&(o, p)| observations[o].noise.as_ref().map(|n| n[p][c] / scale).filter(|s| *s > 0.0)).collect();
+
     let (tau, cv_rms) = match smoothness {
         Smoothness::None => (0.0, None),
         Smoothness::Fixed { tau } => {
@@ -211,8 +231,24 @@ fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observati
             (best.0, Some(best.1))
         }
     };
+    let mut b = solve(tau * mu_per_tau, &|_| true)?;
+    let tau_cross_validated = cv_rms.map(|_| tau);
+    let tau_floor = match (&noise, tau_cross_validated) {
+        (Some(sd), Some(_)) => {
+            let variance = sd.iter().map(|s| s * s).sum::<f64>() / sd.len() as f64;
+            let peak = (f * &b).max();
+            Some(super::smoothness_floor::tau_floor(variance, peak, grid.step(), mu_per_tau))
+        }
+        _ => None,
+    };
+    let tau = match tau_floor {
+        Some(floor) if floor > tau => {
+            b = solve(floor * mu_per_tau, &|_| true)?;
+            floor
+        }
+        _ => tau,
+    };
     let mu = tau * mu_per_tau;
-    let b = solve(mu, &|_| true)?;
     let residuals: Vec<f64> = (&y - &a * &b).iter().copied().collect();
 
     let svd = a.clone().svd(false, false);
@@ -224,21 +260,28 @@ fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observati
     let condition_number = (smin > smax * 1e-15).then(|| smax / smin);
     let effective_rank = normalised.iter().filter(|&&s| s > 1e-2).count();
 
-    // Linearised covariance: Cov b = σ² M⁺ AᵀA M⁺, M = AᵀA + μ LᵀL, σ² = RSS/(n − tr H).
+    // The posterior (band.rs): Cov b = σ² M⁺, M = AᵀA + μ LᵀL, σ² = RSS/(n − tr H).
     let m_inv = (&ata + mu * &ltl).pseudo_inverse(1e-12 * smax * smax).map_err(|e| anyhow::anyhow!("{e}"))?;
     let hat_trace = (&a * &m_inv * a.transpose()).trace();
     let rss: f64 = residuals.iter().map(|r| r * r).sum();
     let sigma2 = rss / (rows.len() as f64 - hat_trace).max(1.0);
-    let cov = &m_inv * &ata * &m_inv * sigma2;
-    let curve_cov = f * cov * f.transpose();
-    let uncertainty = (0..f.nrows()).map(|i| curve_cov[(i, i)].max(0.0).sqrt()).collect();
-    let curve: Vec<f64> = (f * &b).iter().map(|v| v.max(0.0)).collect();
+    let curve_cov = f * (m_inv * sigma2) * f.transpose();
+    let uncertainty: Vec<f64> = (0..f.nrows()).map(|i| curve_cov[(i, i)].max(0.0).sqrt()).collect();
+    let mean: Vec<f64> = (f * &b).iter().copied().collect();
+    let band = Band::new(&mean, &uncertainty);
+    let curve: Vec<f64> = mean.iter().map(|v| v.max(0.0)).collect();
+    let chi_square = noise.map(|sd| (0..rows.len()).map(|r| residuals[r].powi(2) / super::misfit::variance(sd[r], y[r])).sum());
     Ok(ChannelFit {
         coefficients: b.iter().copied().collect(),
         curve,
         uncertainty,
+        band,
+        effective_parameters: hat_trace,
+        chi_square,
         tau,
         cv_rms,
+        tau_cross_validated,
+        tau_floor,
         singular_values: normalised,
         condition_number,
         effective_rank,
@@ -268,7 +311,7 @@ mod tests {
     /// Noise-free patch values of `truth` (curves on the grid) under `lamp`.
     fn observe(g: &Grid, truth: &[Vec<f64>; 3], lamp: Vec<f64>, chart: &[Vec<f64>]) -> Observation {
         let rgb = predict(g, truth, &lamp, chart);
-        Observation { lamp, exposure: 1.0, valid: vec![[true; 3]; rgb.len()], rgb }
+        Observation { lamp, exposure: 1.0, valid: vec![[true; 3]; rgb.len()], rgb, noise: None }
     }
 
     fn rel_err(fit: &[f64], truth: &[f64]) -> f64 {

@@ -2,8 +2,13 @@
 
 use std::path::Path;
 
+use super::accuracy::Trial;
+use super::basis::BasisKind;
+use super::calibration::{Calibration, ResponseMode, Settings, calibrate_images};
 use super::grid::Grid;
-use crate::spectrum::{ChartSet, Sensitivities, cie};
+use super::response::ResponseCurve;
+use super::sensitivity_fit::Smoothness;
+use crate::spectrum::{ChartSet, Sensitivities, Spectrum, cie};
 
 /// The 24 Ohta ColorChecker reflectances on `grid`.
 pub fn chart(grid: &Grid) -> Vec<Vec<f64>> {
@@ -18,4 +23,31 @@ pub fn lamp(name: &str, grid: &Grid) -> Vec<f64> {
 /// Camera `file` of `data/cameras/`.
 pub fn camera(file: &str) -> Sensitivities {
     Sensitivities::read_csv(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/cameras")).join(file)).unwrap()
+}
+
+/// Every camera of `data/cameras/`, in file order.
+pub fn measured() -> Vec<Sensitivities> {
+    let files = super::cameras::camera_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/cameras")).unwrap();
+    files.iter().map(|f| Sensitivities::read_csv(f).unwrap()).collect()
+}
+
+/// `truth` photographed under A and D65 as the `photograph` stage does it (8-bit sRGB,
+/// perspective, 0.5 % noise, `seed`: [`super::accuracy::photographs`]) and calibrated on the
+/// 400–720 nm, 10 nm grid with `basis` and `smoothness`, the prior trained on `training`.
+pub fn photographed(truth: &Sensitivities, training: &[Sensitivities], seed: u64, basis: BasisKind, smoothness: Smoothness) -> Calibration {
+    let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();
+    let lamps = [cie::illuminant("A").unwrap(), cie::illuminant("D65").unwrap()];
+    let trial = Trial { truth, lamps: &lamps, reflectances: &chart, noise: 0.005, seed };
+    let (inputs, images) = super::accuracy::photographs(&trial).unwrap();
+    let settings = Settings {
+        grid: Grid::new(400.0, 720.0, 10.0).unwrap(),
+        basis,
+        smoothness,
+        response: ResponseMode::Given(ResponseCurve::Srgb),
+        reflectances: chart,
+        training: training.to_vec(),
+        candidates: Vec::new(),
+        illumination: Default::default(),
+    };
+    calibrate_images(&inputs, images, &settings).unwrap()
 }

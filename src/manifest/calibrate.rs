@@ -17,6 +17,7 @@
 //! calibrate:
 //!   photos: photograph             # or {files: [{file: a.png, lamp: A, exposure: 1.0, corners: [[x,y] ×4]}]}
 //!                                  #   a raw mosaic saved as one channel: add mosaic: {pattern: RGGB} (BGGR, GRBG, GBRG)
+//!                                  #   camera raw files (.dng, .cr2, .nef, ...) are read as they are: response: {given: linear}
 //!   chart: ohta                    # or babelcolor, or {csv: my_chart.csv}: your chart's 24 measured spectra
 //!   response: {greys: {order: 5}}  # {given: srgb} / {bracket: {smoothness: 20}}
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
@@ -25,7 +26,8 @@
 //!   smoothness: none               # cross_validated / {fixed: {tau: 1e-4}}
 //!   wavelengths: [400, 720, 10]
 //!   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # optional, report only
-//!   illumination: fitted_gradient  # divide out a linear light gradient fitted from within-patch slopes (`even` by default)
+//!   illumination: fitted_gradient  # divide out a linear light gradient fitted from within-patch slopes (`even` by default),
+//!                                  # or flat_field: divide by each photo's `flat_field: FILE` (a grey card in the chart's place)
 //! ```
 //!
 //! Ranges: a photograph's `size` is at least 60 × 40 (a readable chart) and within the
@@ -44,6 +46,7 @@ use super::chart::ChartSource;
 use super::check::{Check, CheckCx};
 use super::reads::Reads;
 use crate::calibrate::basis::{Basis, BasisKind};
+use crate::calibrate::calibration::Illumination;
 use crate::calibrate::cameras::{LeftOut, distance};
 use crate::calibrate::grid::Grid;
 use crate::calibrate::model_selection::{Candidate, default_candidates};
@@ -148,6 +151,10 @@ pub struct PhotoFile {
     /// The file is a raw Bayer mosaic saved as one channel: demosaic it (bilinear).
     #[serde(default)]
     pub mosaic: Option<MosaicSpec>,
+    /// A grey card photographed in the chart's place (relative to the manifest), with
+    /// `illumination: flat_field`.
+    #[serde(default)]
+    pub flat_field: Option<Spanned<String>>,
 }
 
 /// The `mosaic:` entry of a photo file.
@@ -556,6 +563,15 @@ impl CalibrateSection {
                 for (i, f) in list.iter().enumerate() {
                     cx.file(&f.file);
                     cx.positive(&format!("calibrate.photos.files.{i}.exposure"), f.exposure);
+                    self.check_raw(i, f, cx);
+                    match (&f.flat_field, self.illumination) {
+                        (Some(flat), Illumination::FlatField) => {
+                            cx.file(flat);
+                        }
+                        (Some(flat), _) => cx.error(flat, format!("calibrate.photos.files.{i}.flat_field: a flat field is used with `illumination: flat_field`; set it or remove this")),
+                        (None, Illumination::FlatField) => cx.error(&f.file, format!("calibrate.photos.files.{i}: `illumination: flat_field` needs `flat_field: FILE` for every photograph (a grey card in the chart's place)")),
+                        (None, _) => {}
+                    }
                     if cx.spectrum_ref(&f.lamp)
                         && let Some(grid) = &grid
                     {
@@ -564,12 +580,38 @@ impl CalibrateSection {
                 }
             }
             PhotoSource::Photograph => {
+                if self.illumination == Illumination::FlatField {
+                    cx.error_path("calibrate.illumination", "calibrate.illumination: `flat_field` needs photographs with their flat fields (`photos: {files: [{file, flat_field, ...}]}`); the `photograph` stage does not shoot grey cards, use `fitted_gradient`");
+                }
                 if let (Some(grid), Some(p)) = (&grid, photograph) {
                     for lamp in &p.lamps {
                         check_covered(cx, lamp, grid, "calibrate: the lamp");
                     }
                 }
             }
+        }
+    }
+}
+
+impl CalibrateSection {
+    /// A camera raw file is linear once its levels are applied and carries its own CFA
+    /// pattern ([`crate::calibrate::raw`]), so a fitted response or a declared mosaic
+    /// would contradict it.
+    fn check_raw(&self, i: usize, f: &PhotoFile, cx: &mut CheckCx) {
+        if !crate::calibrate::raw::is_raw(std::path::Path::new(&f.file.value)) {
+            return;
+        }
+        if !matches!(&self.response, ResponseModeSpec::Given(ResponseSpec::Linear)) {
+            cx.error_path(
+                "calibrate.response",
+                format!("calibrate.response: {} is a camera raw file, linear once its black and white levels are applied; write `response: {{given: linear}}`", f.file.value),
+            );
+        }
+        if f.mosaic.is_some() {
+            cx.error_path(
+                &format!("calibrate.photos.files.{i}.mosaic"),
+                format!("calibrate.photos.files.{i}.mosaic: {} is a camera raw file, which carries its own CFA pattern; remove `mosaic:`", f.file.value),
+            );
         }
     }
 }

@@ -11,12 +11,14 @@ use serde::{Deserialize, Serialize};
 
 use super::photograph::PhotoRecord;
 use super::{Planner, located};
-use crate::calibrate::accuracy::{default_smoothness, scaled_rel_error};
+use crate::calibrate::accuracy::{default_smoothness, scaled_onto, scaled_rel_error};
 use crate::calibrate::basis::BasisKind;
 use crate::calibrate::cameras::LeftOut;
 use crate::calibrate::calibration::{self, Calibration, Flag, PhotoInput, ResponseMode, Settings};
 use crate::calibrate::chart::NEUTRALS;
+use crate::calibrate::misfit;
 use crate::calibrate::model_selection::Selection;
+use crate::calibrate::sensitivity_fit::Smoothness;
 use crate::calibrate::sensitivity_fit::predict;
 use crate::manifest::calibrate::{PhotoSource, ResponseModeSpec, solve_grid};
 use crate::plot::{Axis, Colour, Mark, Plot, Series};
@@ -49,6 +51,8 @@ pub struct Calibrate {
     pub params: CalibrateParams,
     /// Where each of `params.files` is on disk (resolved against the manifest's directory).
     pub on_disk: Vec<PathBuf>,
+    /// Where each photograph's flat field is on disk, if it has one.
+    pub flats_on_disk: Vec<Option<PathBuf>>,
 }
 
 /// What `fit.json` holds.
@@ -69,7 +73,8 @@ impl Calibrate {
     /// or the `photograph` input's records with their lamps.
     fn photos(&self, ctx: &StageContext) -> anyhow::Result<Vec<(String, PhotoInput)>> {
         if !self.params.files.is_empty() {
-            return Ok(self.params.files.iter().zip(&self.on_disk).map(|(f, path)| (f.path.display().to_string(), PhotoInput { path: path.clone(), ..f.clone() })).collect());
+            let on_disk = self.on_disk.iter().zip(&self.flats_on_disk);
+            return Ok(self.params.files.iter().zip(on_disk).map(|(f, (path, flat))| (f.path.display().to_string(), PhotoInput { path: path.clone(), flat_field: flat.clone(), ..f.clone() })).collect());
         }
         let input = ctx.input("photograph")?;
         let records: Vec<PhotoRecord> = input.read_json("photos.json")?;
@@ -78,7 +83,7 @@ impl Calibrate {
             .map(|r| {
                 let lamp = self.params.lamps.iter().find(|(n, _)| *n == r.lamp).map(|(_, s)| s.clone());
                 let lamp = lamp.with_context(|| format!("photograph {} was taken under lamp {:?}, which the calibration was not given", r.file, r.lamp))?;
-                let photo = PhotoInput { path: input.file(&r.file)?.to_path_buf(), lamp, exposure: r.exposure, corners: r.corners, mosaic: None };
+                let photo = PhotoInput { path: input.file(&r.file)?.to_path_buf(), lamp, exposure: r.exposure, corners: r.corners, mosaic: None, flat_field: None };
                 Ok((r.file, photo))
             })
             .collect()
@@ -96,7 +101,8 @@ impl Stage for Calibrate {
         // 4: the patch plot names its points by lamp and marks each photo by its own shape;
         // no table of headers only when no patch value was left out.
         // 5: `basis: auto` and its table of candidates.
-        5
+        // 6: the 95 % band (curve plot, `fit.json`), the misfit test and its flag.
+        6
     }
 
     fn params(&self) -> serde_json::Value {
@@ -104,7 +110,7 @@ impl Stage for Calibrate {
     }
 
     fn files(&self) -> Vec<PathBuf> {
-        self.on_disk.clone()
+        self.on_disk.iter().chain(self.flats_on_disk.iter().flatten()).cloned().collect()
     }
 
     fn run(&self, ctx: &mut StageContext) -> anyhow::Result<()> {
@@ -137,6 +143,13 @@ impl Stage for Calibrate {
         let report = ctx.report_dir()?;
         self.figures(&report, &cal, &used.iter().map(|&k| photos[k].clone()).collect::<Vec<_>>())?;
         std::fs::write(report.join("calibration.html"), html(&cal, reference, &self.params.prior_left_out)).context("writing report/calibration.html")?;
+        if let Some(m) = &cal.misfit {
+            ctx.set_meta("misfit_p_value", m.p_value);
+            ctx.set_meta("outside_prior", m.outside);
+        }
+        if let Some(sentence) = outside_sentence(&cal) {
+            tracing::warn!("calibrate: {sentence}");
+        }
         for (c, name) in CHANNELS.iter().enumerate() {
             ctx.set_meta(&format!("effective_rank_{name}"), cal.fit.channels[c].effective_rank);
             if let Some(e) = reference {
@@ -153,16 +166,20 @@ impl Calibrate {
         let grid = &self.params.settings.grid;
         let wl = grid.wavelengths();
         let peak = cal.fit.channels.iter().flat_map(|c| c.curve.iter()).copied().fold(f64::MIN_POSITIVE, f64::max);
+        // Each channel's 95 % band (its lower edge out, its upper edge back) under its curve.
         let mut curves: Vec<Series> = (0..3)
-            .map(|c| Series { name: format!("fitted {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Line, points: wl.iter().zip(&cal.fit.channels[c].curve).map(|(&l, &v)| (l, v / peak)).collect() })
+            .map(|c| {
+                let band = &cal.fit.channels[c].band;
+                let points = wl.iter().zip(&band.lower).chain(wl.iter().zip(&band.upper).rev()).map(|(&l, &v)| (l, v / peak)).collect();
+                Series { name: format!("95 % band {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Band, points }
+            })
             .collect();
+        curves.extend((0..3).map(|c| Series { name: format!("fitted {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Line, points: wl.iter().zip(&cal.fit.channels[c].curve).map(|(&l, &v)| (l, v / peak)).collect() }));
         if let Some(r) = &self.params.reference {
             // The reference scaled per channel onto the fit, as the curve error is measured.
             for c in 0..3 {
-                let t = grid.sample(&r.channels[c]);
-                let f = &cal.fit.channels[c].curve;
-                let k = f.iter().zip(&t).map(|(a, b)| a * b).sum::<f64>() / t.iter().map(|b| b * b).sum::<f64>().max(f64::MIN_POSITIVE);
-                curves.push(Series { name: format!("reference {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dashed, points: wl.iter().zip(&t).map(|(&l, &v)| (l, k * v / peak)).collect() });
+                let t = scaled_onto(&grid.sample(&r.channels[c]), &cal.fit.channels[c].curve);
+                curves.push(Series { name: format!("reference {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dashed, points: wl.iter().zip(&t).map(|(&l, &v)| (l, v / peak)).collect() });
             }
         }
         Plot { title: "Recovered spectral sensitivities".into(), x: Axis::linear("wavelength", Some("nm")), y: Axis::linear("relative sensitivity", None), series: curves }.write_svg(&report.join("curves.svg"))?;
@@ -192,7 +209,8 @@ impl Calibrate {
             .collect();
         let (patch, residual) = (Axis::linear("patch (1 = dark skin … 24 = black)", None), Axis::linear("residual", Some("% of the largest value")));
         let reference = if self.params.reference.is_some() { ", dashed: the reference camera's, scaled per channel onto the fit" } else { "" };
-        caption(report, "curves", &format!("The fitted camera sensitivities per channel, normalised to the largest{reference}"))?;
+        let what = format!("The fitted camera sensitivities per channel with their 95 % bands (the posterior of the regularised fit), normalised to the largest{reference}");
+        caption(report, "curves", &what)?;
         Plot { title: "Residual per patch (measured − predicted)".into(), x: patch, y: residual, series: residuals }.write_svg(&report.join("residuals.svg"))?;
         caption(report, "residuals", "Each patch's residual of the sensitivity fit (measured − predicted, all photographs), per channel, in % of the largest value")?;
 
@@ -219,14 +237,16 @@ fn caption(report: &Path, name: &str, text: &str) -> anyhow::Result<()> {
 /// The HTML tables: fit statistics per channel, the flagged patches, the photographs
 /// dropped, and the cameras left out of the prior.
 fn html(cal: &Calibration, reference: Option<[f64; 3]>, prior_left_out: &[LeftOut]) -> String {
-    let mut h = String::from("<table class=\"calibration\">\n<caption>Sensitivity fit per channel</caption>\n<tr><th>channel</th><th>τ</th><th>CV RMS %</th><th>condition number</th><th>effective rank</th><th>residual RMS %</th><th>curve relRMSE vs reference %</th></tr>\n");
+    let mut h = String::from("<table class=\"calibration\">\n<caption>Sensitivity fit per channel</caption>\n<tr><th>channel</th><th>τ</th><th>τ by CV</th><th>τ floor (noise)</th><th>CV RMS %</th><th>condition number</th><th>effective rank</th><th>residual RMS %</th><th>curve relRMSE vs reference %</th></tr>\n");
     for (c, ch) in cal.fit.channels.iter().enumerate() {
         let rms = (ch.residuals.iter().map(|r| r * r).sum::<f64>() / ch.residuals.len().max(1) as f64).sqrt();
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{:.1e}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{:.1e}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td></tr>",
             CHANNELS[c],
             ch.tau,
+            ch.tau_cross_validated.map_or("–".into(), |v| format!("{v:.1e}")),
+            ch.tau_floor.map_or("–".into(), |v| format!("{v:.1e}")),
             ch.cv_rms.map_or("–".into(), |v| format!("{:.2}", 100.0 * v)),
             ch.condition_number.map_or("singular".into(), |v| format!("{v:.3e}")),
             ch.effective_rank,
@@ -235,6 +255,17 @@ fn html(cal: &Calibration, reference: Option<[f64; 3]>, prior_left_out: &[LeftOu
         );
     }
     h.push_str("</table>\n");
+    if let Some(m) = &cal.misfit {
+        match outside_sentence(cal) {
+            Some(sentence) => {
+                let _ = writeln!(h, "<p class=\"calibration-flag\">⚠ {sentence}</p>");
+            }
+            None => {
+                let (chi, dof, p, alpha) = (m.chi_square, m.dof, m.p_value, misfit::SIGNIFICANCE);
+                let _ = writeln!(h, "<p>The residuals are what the patches' noise explains (χ² {chi:.1} on {dof:.1} degrees of freedom, p = {p:.3}; flagged below p = {alpha}).</p>");
+            }
+        }
+    }
     let left_out: Vec<String> = cal
         .photos
         .iter()
@@ -278,6 +309,23 @@ fn html(cal: &Calibration, reference: Option<[f64; 3]>, prior_left_out: &[LeftOu
         h.push_str(&selection_html(sel));
     }
     h
+}
+
+/// What the report and the log say when the residuals exceed what the noise explains
+/// ([`misfit`]); `None` when they do not or the noise is unknown.
+fn outside_sentence(cal: &Calibration) -> Option<String> {
+    let m = cal.misfit.filter(|m| m.outside)?;
+    let what = match cal.basis {
+        BasisKind::Prior { .. } => "the camera is outside the prior".to_string(),
+        _ => format!("the camera is outside what the {} basis can represent", crate::calibrate::model_selection::label(&cal.basis, &Smoothness::None)),
+    };
+    Some(format!(
+        "{what}: the fit's residuals exceed what the patches' noise explains (χ² {:.0} on {:.0} degrees of freedom, p = {:.1e} < {}); its curves follow the basis, not the camera: try `basis: auto` or a finer basis",
+        m.chi_square,
+        m.dof,
+        m.p_value,
+        misfit::SIGNIFICANCE
+    ))
 }
 
 /// `basis: auto`'s table: every candidate's held-out errors, the winner marked, and why.
@@ -342,14 +390,22 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         Some(f) => Some(Sensitivities::read_csv(&p.resolve(&f.value)).map_err(located(f, "calibrate: reference_camera"))?),
         None => None,
     };
-    let mut on_disk = Vec::new();
+    let (mut on_disk, mut flats_on_disk) = (Vec::new(), Vec::new());
     let (files, lamps, deps) = match &s.photos {
         PhotoSource::Files(list) => {
             let mut files = Vec::new();
             for f in list {
                 let lamp = p.spectrum(&f.lamp.value).map_err(located(&f.lamp, "calibrate: lamp"))?;
                 on_disk.push(p.resolve(&f.file.value));
-                files.push(PhotoInput { path: PathBuf::from(&f.file.value), lamp, exposure: f.exposure, corners: f.corners.value, mosaic: f.mosaic.as_ref().map(|m| m.pattern) });
+                flats_on_disk.push(f.flat_field.as_ref().map(|flat| p.resolve(&flat.value)));
+                files.push(PhotoInput {
+                    path: PathBuf::from(&f.file.value),
+                    lamp,
+                    exposure: f.exposure,
+                    corners: f.corners.value,
+                    mosaic: f.mosaic.as_ref().map(|m| m.pattern),
+                    flat_field: f.flat_field.as_ref().map(|flat| PathBuf::from(&flat.value)),
+                });
             }
             (files, Vec::new(), Vec::new())
         }
@@ -363,7 +419,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
             (Vec::new(), lamps, vec![("photograph", node)])
         }
     };
-    p.add("calibrate", Box::new(Calibrate { params: CalibrateParams { files, lamps, settings, reference, prior_left_out: training.left_out }, on_disk }), deps);
+    p.add("calibrate", Box::new(Calibrate { params: CalibrateParams { files, lamps, settings, reference, prior_left_out: training.left_out }, on_disk, flats_on_disk }), deps);
     Ok(())
 }
 
@@ -548,6 +604,34 @@ pub(crate) mod tests {
     pub(crate) fn check_yaml(yaml: &str) -> Vec<crate::manifest::Diagnostic> {
         let source = crate::manifest::Source { file: "e.yaml".into(), text: yaml.into() };
         crate::manifest::from_source(source, std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments")).err().map_or_else(Vec::new, |d| d.0)
+    }
+
+    /// A raw file is linear and carries its CFA pattern, so a fitted response or a declared
+    /// mosaic is refused where written (the file's own existence is checked as for any photo).
+    #[test]
+    fn a_raw_file_needs_a_linear_response_and_no_mosaic() {
+        let yaml = "version: 1\nspectra:\n  A: {cie: A}\ncalibrate:\n  chart: ohta\n  response: {greys: {order: 5}}\n  basis: {boxes: {n: 9}}\n  photos: {files: [{file: chart.DNG, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]], mosaic: {pattern: RGGB}}]}\n";
+        let d = check_yaml(yaml);
+        let raw: Vec<(u64, &str)> = d.iter().filter(|d| d.message.contains("camera raw file")).map(|d| (d.line, d.message.as_str())).collect();
+        assert!(raw.len() == 2 && raw[0].0 == 6 && raw[0].1.contains("response: {given: linear}") && raw[1].0 == 8 && raw[1].1.contains("remove `mosaic:`"), "{d:#?}");
+        let fixed = yaml.replace("{greys: {order: 5}}", "{given: linear}").replace(", mosaic: {pattern: RGGB}", "");
+        assert!(check_yaml(&fixed).iter().all(|d| !d.message.contains("camera raw file")), "{:#?}", check_yaml(&fixed));
+    }
+
+    /// A flat field goes with `illumination: flat_field`, and that needs one for every file
+    /// and cannot take the `photograph` stage's photos, which have none.
+    #[test]
+    fn flat_fields_and_their_illumination_go_together() {
+        let base = "version: 1\nspectra:\n  A: {cie: A}\ncalibrate:\n  response: {given: srgb}\n  basis: {boxes: {n: 9}}\n";
+        let files = "  photos: {files: [{file: calibration.yaml, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]], flat_field: cornell_box.yaml}, {file: calibration.yaml, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}]}\n";
+        let messages = |yaml: String| check_yaml(&yaml).into_iter().map(|d| (d.line, d.message)).collect::<Vec<_>>();
+        let d = messages(format!("{base}{files}"));
+        assert!(d.len() == 1 && d[0].0 == 7 && d[0].1.contains("files.0.flat_field: a flat field is used with `illumination: flat_field`"), "{d:#?}");
+        let d = messages(format!("{base}  illumination: flat_field\n{files}"));
+        assert!(d.len() == 1 && d[0].0 == 8 && d[0].1.contains("files.1: `illumination: flat_field` needs `flat_field: FILE`"), "{d:#?}");
+        let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration.yaml")).unwrap();
+        let d = messages(shipped.replace("calibrate:\n", "calibrate:\n  illumination: flat_field\n"));
+        assert!(d.len() == 1 && d[0].1.contains("the `photograph` stage does not shoot grey cards"), "{d:#?}");
     }
 
     /// What the planner once refused, the checks refuse where it is written, all at once.

@@ -97,6 +97,12 @@ pub struct SummaryRow {
     pub delta_e00: f64,
     /// Cameras meeting both targets (≤ 10% per channel, ≤ 1.5% prediction).
     pub meeting_targets: String,
+    /// Mean over cameras and channels of the fraction of wavelengths (%) at which the true
+    /// curve lies inside the fit's 95 % band (target ≥ 90 %).
+    pub band_coverage: f64,
+    /// Cameras whose residuals exceed what the noise explains, of those with known noise
+    /// (`k/n`; `–` without noise).
+    pub flagged: String,
 }
 
 /// The stage.
@@ -200,6 +206,8 @@ fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
             let n = rows.len() as f64;
             let mean = |f: &dyn Fn(&Errors) -> f64| 100.0 * rows.iter().map(|r| f(&r.errors)).sum::<f64>() / n;
             let ok = rows.iter().filter(|r| r.errors.curve_rel_rmse.iter().all(|&e| e <= 0.10) && r.errors.prediction_rel <= 0.015).count();
+            let tested: Vec<bool> = rows.iter().filter_map(|r| r.errors.outside).collect();
+            let flagged = if tested.is_empty() { "–".to_string() } else { format!("{}/{}", tested.iter().filter(|&&o| o).count(), tested.len()) };
             SummaryRow {
                 curve_r: mean(&|e| e.curve_rel_rmse[0]),
                 curve_g: mean(&|e| e.curve_rel_rmse[1]),
@@ -207,6 +215,8 @@ fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
                 prediction: mean(&|e| e.prediction_rel),
                 delta_e00: mean(&|e| e.delta_e00) / 100.0,
                 meeting_targets: format!("{ok}/{}", rows.len()),
+                band_coverage: mean(&|e| e.band_coverage.iter().sum::<f64>() / 3.0),
+                flagged,
                 basis,
                 lamps,
                 noise_percent: 100.0 * noise,
@@ -216,19 +226,20 @@ fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
 }
 
 /// A table of summary rows under `caption`, each mean marked ✓ (meets its target: curve
-/// ≤ 10 % per channel, prediction ≤ 1.5 %) or ✗.
+/// ≤ 10 % per channel, prediction ≤ 1.5 %, band coverage ≥ 90 %) or ✗.
 fn html_table(caption: &str, rows: &[SummaryRow]) -> String {
     let mut h = format!(
-        "<table class=\"calibration-accuracy\">\n<caption>{caption}</caption>\n<tr><th>basis</th><th>lamps</th><th>noise %</th><th>curve R %</th><th>curve G %</th><th>curve B %</th><th>prediction %</th><th>ΔE00</th><th>meeting targets</th></tr>\n"
+        "<table class=\"calibration-accuracy\">\n<caption>{caption}</caption>\n<tr><th>basis</th><th>lamps</th><th>noise %</th><th>curve R %</th><th>curve G %</th><th>curve B %</th><th>prediction %</th><th>ΔE00</th><th>meeting targets</th><th>95 % band coverage %</th><th>flagged outside</th></tr>\n"
     );
-    let marked = |value: f64, target: f64, digits: usize| {
-        let (class, mark) = if value <= target { ("meets", "✓") } else { ("misses", "✗") };
+    let marked_if = |meets: bool, value: f64, digits: usize| {
+        let (class, mark) = if meets { ("meets", "✓") } else { ("misses", "✗") };
         format!("<td class=\"{class}\">{value:.digits$} {mark}</td>")
     };
+    let marked = |value: f64, target: f64, digits: usize| marked_if(value <= target, value, digits);
     for r in rows {
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td>{}{}{}{}<td>{:.2}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td>{}{}{}{}<td>{:.2}</td><td>{}</td>{}<td>{}</td></tr>",
             r.basis,
             r.lamps,
             r.noise_percent,
@@ -237,7 +248,9 @@ fn html_table(caption: &str, rows: &[SummaryRow]) -> String {
             marked(r.curve_b, 10.0, 1),
             marked(r.prediction, 1.5, 2),
             r.delta_e00,
-            r.meeting_targets
+            r.meeting_targets,
+            marked_if(r.band_coverage >= 90.0, r.band_coverage, 1),
+            r.flagged
         );
     }
     h.push_str("</table>\n");
@@ -246,7 +259,7 @@ fn html_table(caption: &str, rows: &[SummaryRow]) -> String {
 
 fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
     let caption = format!(
-        "Leave-one-camera-out over {cameras} cameras: mean curve relRMSE (per-channel scale), prediction error and ΔE00 under {evaluate}; targets ≤ 10% per channel and ≤ 1.5% (✓ met, ✗ missed)"
+        "Leave-one-camera-out over {cameras} cameras: mean curve relRMSE (per-channel scale), prediction error and ΔE00 under {evaluate}; targets ≤ 10% per channel, ≤ 1.5% and band coverage ≥ 90% (✓ met, ✗ missed); flagged: residuals beyond the noise (χ² at p < 10⁻³)"
     );
     html_table(&caption, rows)
 }
@@ -255,7 +268,7 @@ fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
 fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, noise: f64) -> String {
     let percent = 100.0 * noise;
     let how = format!(
-        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise), calibrated with the sRGB curve given; errors under {evaluate}, targets ≤ 10% per channel and ≤ 1.5%"
+        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise), calibrated with the sRGB curve given; errors under {evaluate}, targets ≤ 10% per channel, ≤ 1.5% and 95% band coverage ≥ 90%; flagged: residuals beyond the patches' noise (χ² at p < 10⁻³)"
     );
     let cameras = |rows: &[SummaryRow]| rows.first().map_or("0".into(), |r| r.meeting_targets.rsplit('/').next().unwrap_or("0").to_string());
     let kinds = "layered sensor, phone, machine vision with IR tail, peaks ±20 nm, secondary lobes";
@@ -271,7 +284,8 @@ impl Stage for CalibrationAccuracy {
     fn version(&self) -> u32 {
         // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
         // 3: targets marked in the tables; the photographed evaluations.
-        3
+        // 4: the 95 % band's coverage and the misfit flag.
+        4
     }
 
     fn params(&self) -> serde_json::Value {
@@ -379,6 +393,10 @@ mod tests {
         assert!(html.contains("Family left out of the prior") && html.contains("Synthetic out-of-family cameras (6:"), "{html}");
         assert_eq!(html.matches("<tr>").count(), (1 + 4) + 2 * (1 + 2));
         assert!(html.contains('✓') || html.contains('✗'));
+        // The band's coverage in every table, and the misfit flag where the noise is known.
+        assert_eq!(html.matches("95 % band coverage").count(), 3, "{html}");
+        assert!(rows.iter().all(|r| r.band_coverage > 0.0 && r.band_coverage <= 100.0 && r.flagged != "–"), "{rows:?}");
+        assert!(photographed.out_of_family.iter().all(|t| t.errors.outside.is_some()));
     }
 
     #[test]
