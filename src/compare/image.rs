@@ -194,6 +194,7 @@ mod tests {
             width: 2,
             height: 1,
             spp: 4,
+            samples: vec![4; 2],
             mean: vec![[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [0.5; 6]],
             sigma: vec![[0.5, 0.25, 1e30, 0.0, 0.5, 0.0], [1e-30, 0.0, 0.0, 0.0, 0.25, 0.0]],
             object: vec![PixelObject { id: 1, coverage: 1.0 }; 2],

@@ -10,7 +10,16 @@
 //!             # within ΔE00 0.5 on the scene's own light (crate::spectrum::bin_choice)
 //!   sampler: sobol             # Owen-scrambled Sobol points (default), or independent
 //!   exposure: {scale: 1.0}     # or {camera_equation: {f_number: 8, exposure_time_s: 0.01, transmittance: 1}}
+//!   target: {rel_error: 0.01, confidence: 0.95, max_spp: 4096, max_seconds: 600}   # optional
 //! ```
+//!
+//! With a `target` the render is adaptive (`crate::render::adaptive`): `spp` is then the
+//! pilot round's samples per pixel (≥ 2, for a variance), and samples go in rounds to the
+//! tiles whose relative RMS error's upper confidence bound is above `rel_error` (> 0), at
+//! `confidence` (in (0, 1), default 0.95), until every tile meets it or has `max_spp`
+//! samples per pixel (≥ `spp`, default 4096: the deterministic cap) or `max_seconds` (> 0,
+//! optional) have passed; a render stopped by the clock says so and is not reproducible.
+//! Without a target the render is uniform, as before.
 //!
 //! `bins.count` is one of the path lengths the renderer is compiled for
 //! ([`SUPPORTED_LENGTHS`]), over `0 < lo_nm < hi_nm`; a uniform hero sampler needs
@@ -20,6 +29,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::check::{Check, CheckCx};
+use crate::render::adaptive::AccuracyTarget;
 use crate::render::image::SUPPORTED_LENGTHS;
 use crate::render::integrator::Strategy;
 use crate::render::sampler::SamplerKind;
@@ -58,6 +68,10 @@ pub struct RenderSection {
     /// Observer of the XYZ and luminance layers.
     #[serde(default = "default_observer")]
     pub observer: Observer,
+    /// Render adaptively to this accuracy (`spp` the pilot); uniformly when absent (and
+    /// then left out of the serialised form, so render keys stay what they were).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<AccuracyTarget>,
 }
 
 fn default_max_depth() -> u32 {
@@ -150,6 +164,9 @@ impl Check for RenderSection {
                 }
             }
         }
+        if let Some(t) = &self.target {
+            check_target(t, self.spp, cx);
+        }
         match self.exposure {
             Some(Exposure::Scale(k)) => {
                 cx.positive("render.exposure.scale", k);
@@ -164,5 +181,51 @@ impl Check for RenderSection {
             }
             None => {}
         }
+    }
+}
+
+fn check_target(t: &AccuracyTarget, spp: u32, cx: &mut CheckCx) {
+    cx.positive("render.target.rel_error", t.rel_error);
+    if !(t.confidence > 0.0 && t.confidence < 1.0) {
+        cx.error_path("render.target.confidence", format!("render.target.confidence = {}; it must be in (0, 1), e.g. 0.95", t.confidence));
+    }
+    if spp == 1 {
+        cx.error_path("render.spp", "render.spp = 1: with a `target` it is the pilot round's samples per pixel, and a variance needs 2 or more");
+    }
+    cx.at_least("render.target.max_spp", t.max_spp, spp);
+    if let Some(s) = t.max_seconds {
+        cx.positive("render.target.max_seconds", s);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    /// A target's bad values are refused at the line they are written on, each with what to
+    /// use instead; a good target is accepted.
+    #[test]
+    fn bad_targets_are_refused_where_written() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"));
+        let text = std::fs::read_to_string(dir.join("cornell_box.yaml")).unwrap();
+        let line = text.lines().position(|l| l == "  spp: 256").unwrap() as u64 + 2;
+        let with = |target: &str, spp: &str| {
+            let source = crate::manifest::Source { file: "cornell_box.yaml".into(), text: text.replacen("  spp: 256\n", &format!("  spp: {spp}\n  target: {target}\n"), 1) };
+            crate::manifest::from_source(source, dir.to_path_buf()).err().map_or(Vec::new(), |d| d.0.into_iter().map(|d| (d.line, d.message)).collect())
+        };
+        assert_eq!(with("{rel_error: 0.01, confidence: 0.9, max_spp: 1024, max_seconds: 60}", "256"), []);
+        for (target, spp, want) in [
+            ("{rel_error: 0}", "256", "render.target.rel_error = 0; it must be positive"),
+            ("{rel_error: -0.5}", "256", "render.target.rel_error = -0.5; it must be positive"),
+            ("{rel_error: 0.01, confidence: 1}", "256", "render.target.confidence = 1; it must be in (0, 1)"),
+            ("{rel_error: 0.01, confidence: 0}", "256", "render.target.confidence = 0; it must be in (0, 1)"),
+            ("{rel_error: 0.01, max_spp: 100}", "256", "render.target.max_spp = 100; it must be 256 or more"),
+            ("{rel_error: 0.01, max_seconds: 0}", "256", "render.target.max_seconds = 0; it must be positive"),
+        ] {
+            let d = with(target, spp);
+            assert!(d.len() == 1 && d[0].1.contains(want) && d[0].0 == line, "{target}: {d:?}");
+        }
+        let d = with("{rel_error: 0.01}", "1");
+        assert!(d.len() == 1 && d[0].1.contains("a variance needs 2 or more") && d[0].0 == line - 1, "{d:?}");
     }
 }

@@ -45,8 +45,8 @@ pub struct Health {
     pub invalid_samples: u64,
     /// `invalid_samples / paths`.
     pub invalid_fraction: f64,
-    /// Pixels whose largest sample is more than [`FIREFLY_SHARE`] of their sum (only with
-    /// at least 4 samples per pixel; with fewer every pixel would be one).
+    /// Pixels whose largest sample is more than [`FIREFLY_SHARE`] of their sum (only pixels
+    /// of at least 4 samples; with fewer every pixel would be one).
     pub firefly_pixels: usize,
     /// `firefly_pixels` over all pixels.
     pub firefly_fraction: f64,
@@ -57,13 +57,12 @@ pub struct Health {
 impl Health {
     /// The health of `channel` of `film`, with the render's `counters`.
     pub fn of<const K: usize>(film: &Film<K>, counters: &Counters, channel: usize) -> Health {
-        let n = f64::from(film.spp);
         let image_mean = film.mean.iter().map(|m| m[channel]).sum::<f64>() / film.mean.len().max(1) as f64;
         let share = |i: usize| {
-            let sum = film.mean[i][channel] * n;
+            let sum = film.mean[i][channel] * f64::from(film.samples[i]);
             if sum > 0.0 { film.peak[i][channel] / sum } else { 0.0 }
         };
-        let firefly_pixels = if film.spp >= 4 { (0..film.mean.len()).filter(|&i| share(i) > FIREFLY_SHARE).count() } else { 0 };
+        let firefly_pixels = (0..film.mean.len()).filter(|&i| film.samples[i] >= 4 && share(i) > FIREFLY_SHARE).count();
         let mut order: Vec<usize> = (0..film.peak.len()).collect();
         // Stable: equal samples stay in pixel order, so the list does not depend on threads.
         order.sort_by(|&a, &b| film.peak[b][channel].total_cmp(&film.peak[a][channel]));
@@ -91,7 +90,7 @@ impl Health {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use glam::DVec3;
 
     use super::*;
@@ -99,29 +98,33 @@ mod tests {
     use crate::render::integrator::tests::{flat, render_scene};
     use crate::render::integrator::{Strategy, Transport};
     use crate::render::materials::Material;
-    use crate::render::scene::{Emitter, SceneBuilder};
+    use crate::render::scene::{Emitter, Scene, SceneBuilder};
     use crate::render::shape::Shape;
     use crate::render::spectral::Representation;
     use crate::render::sphere::Sphere;
     use crate::render::triangle::Triangle;
     use crate::spectrum::BoxBins;
 
-    /// A diffuse floor under a small, very bright emitter seen only by BSDF sampling (no
-    /// NEE: the light strategy is `Bsdf`) is the textbook firefly: a few floor samples hit
-    /// the emitter and carry most of their pixel. Under MIS the same floor, which fills the
-    /// image, has none.
+    /// A diffuse floor under a small, very bright lamp (above and behind the camera, which
+    /// looks straight down at the floor, 16 × 16 pixels): with the light strategy `Bsdf` (no
+    /// NEE) it is the textbook firefly, a few floor samples hit the lamp and carry most of
+    /// their pixel.
+    pub(crate) fn firefly_scene() -> (Scene, Camera) {
+        let floor = Shape::Triangle(Triangle::new([DVec3::new(-50.0, -1.0, -50.0), DVec3::new(50.0, -1.0, -50.0), DVec3::new(0.0, -1.0, 100.0)]));
+        let mut b = SceneBuilder::default();
+        let grey = b.material("grey", Material::lambertian(flat(0.5))).unwrap();
+        b.shape("floor", floor, grey, None).unwrap();
+        let lamp = Emitter { radiance: flat(1e6), two_sided: true };
+        b.shape("lamp", Shape::Sphere(Sphere { center: DVec3::new(0.0, 1.0, 0.0), radius: 0.2 }), grey, Some(&lamp)).unwrap();
+        (b.build(), Camera::look_at(DVec3::ZERO, DVec3::new(0.0, -1.0, 0.0), DVec3::Z, 40.0, 16, 16, None).unwrap())
+    }
+
+    /// The firefly scene under BSDF sampling has fireflies; under MIS the same floor, which
+    /// fills the image, has none.
     #[test]
     fn finds_the_fireflies_of_bsdf_sampling_a_small_light() {
-        let floor = Shape::Triangle(Triangle::new([DVec3::new(-50.0, -1.0, -50.0), DVec3::new(50.0, -1.0, -50.0), DVec3::new(0.0, -1.0, 100.0)]));
+        let (scene, camera) = firefly_scene();
         let health = |strategy| {
-            let mut b = SceneBuilder::default();
-            let grey = b.material("grey", Material::lambertian(flat(0.5))).unwrap();
-            b.shape("floor", floor, grey, None).unwrap();
-            let lamp = Emitter { radiance: flat(1e6), two_sided: true };
-            // Above and behind the camera, which looks straight down at the floor.
-            b.shape("lamp", Shape::Sphere(Sphere { center: DVec3::new(0.0, 1.0, 0.0), radius: 0.2 }), grey, Some(&lamp)).unwrap();
-            let scene = b.build();
-            let camera = Camera::look_at(DVec3::ZERO, DVec3::new(0.0, -1.0, 0.0), DVec3::Z, 40.0, 16, 16, None).unwrap();
             let t = Transport { max_depth: 2, rr_depth: 5, strategy };
             let (film, counters) = render_scene::<1>(&scene, &camera, Representation::Bins(BoxBins::new(400.0, 700.0, 1).unwrap()), t, 64);
             Health::of(&film, &counters, 0)

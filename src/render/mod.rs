@@ -10,10 +10,11 @@
 //!   material), [`lights`] (the light interface and one file per light), [`scene`], [`spectral`] (bins or hero
 //!   wavelengths), [`integrator`] (path tracing, NEE, MIS, RR).
 //! - Checking samplers: [`chi2`] (χ² goodness of fit, used by tests and `photomatch brdf`).
-//! - Recording: [`film`] (deterministic tiled accumulation), [`object_id`] (which object each pixel shows), [`sensor`] (camera RGB, XYZ,
+//! - Recording: [`film`] (deterministic tiled accumulation), [`adaptive`] (rounds of samples to an accuracy target), [`object_id`] (which object each pixel shows), [`sensor`] (camera RGB, XYZ,
 //!   luminance, exposure), [`image`] (one call from scene to film), [`output`] (EXR, PNG),
 //!   [`false_colour`] (the luminance figure with its colour bar).
 
+pub mod adaptive;
 pub mod analysis;
 pub mod bvh;
 pub mod camera;

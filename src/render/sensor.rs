@@ -83,7 +83,7 @@ pub fn exr_layers(film: &Film<CHANNELS>, exposure: f64) -> Vec<ExrLayer> {
         named("xyz", vec![("X", channel(3, 1.0)), ("Y", channel(4, 1.0)), ("Z", channel(5, 1.0))]),
         named("luminance", vec![("Y", channel(LUMINANCE, 1.0))]),
         named("sigma", vec![("R", sigma(0, exposure)), ("G", sigma(1, exposure)), ("B", sigma(2, exposure)), ("Y", sigma(LUMINANCE, 1.0))]),
-        named("samples", vec![("N", vec![film.spp as f32; film.mean.len()])]),
+        named("samples", vec![("N", film.samples.iter().map(|&n| n as f32).collect())]),
         named("object", vec![("id", film.object.iter().map(|o| o.id as f32).collect()), ("coverage", film.object.iter().map(|o| o.coverage).collect())]),
     ]
 }

@@ -8,7 +8,11 @@
 //! files and settings are checked with the manifest (`manifest::scene`, `manifest::render`)
 //! and spectra resolved at plan time, so the key covers every spectrum's content; mesh and IES
 //! files are hashed as the stage's files. A chart expands at plan time into one object per
-//! part. The record's metadata and the log name the material and light models in use.
+//! part. The record's metadata and the log name the material and light models in use. A render
+//! with a `render.target` is adaptive (`crate::render::adaptive`) and also writes
+//! `adaptive.json` (the achieved error, the samples per pixel, the tiles that fell short and
+//! why, whether the output is reproducible), the same in the metadata and the log, and the
+//! EXR's `samples` layer is then the map of samples per pixel.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -23,12 +27,13 @@ use crate::manifest::camera::CameraSection;
 use crate::manifest::render::{RenderSection, SpectralSpec};
 use crate::manifest::scene::{LampSpec, LightSpec, Quantity, SceneSection, ShapeSpec, TransformSpec, ViewSpec};
 use crate::photometric::Lm63;
+use crate::render::adaptive::{Adaptive, Stop};
 use crate::render::camera::Camera;
 use crate::render::chart::{PATCHES, board_name, patch_name};
 use crate::render::false_colour::luminance_svg;
 use crate::render::film::Sampling;
 use crate::render::health::Health;
-use crate::render::image::{SUPPORTED_LENGTHS, render_image};
+use crate::render::image::{SUPPORTED_LENGTHS, render_image, render_image_adaptive};
 use crate::render::integrator::Transport;
 use crate::render::lights::area::{EmitterStrength, radiance_factor};
 use crate::render::lights::ies::{IesLight, Mounting};
@@ -602,18 +607,22 @@ impl Stage for RenderStage {
         let [w, h] = p.render.resolution;
         let spp = p.render.spp;
         let progress = ctx.progress().clone();
-        progress.set_length(u64::from(w) * u64::from(h) * u64::from(spp), "samples");
         let transport = Transport { max_depth: p.render.max_depth, rr_depth: p.render.rr_depth, strategy: p.render.strategy };
+        let sampling = Sampling { spp, seed: p.render.seed, kind: p.render.sampler };
+        let responses = sensor::responses(&sensitivities, p.render.observer);
         let start = Instant::now();
-        let (film, counters) = render_image(
-            &scene,
-            &camera,
-            repr,
-            sensor::responses(&sensitivities, p.render.observer),
-            Sampling { spp, seed: p.render.seed, kind: p.render.sampler },
-            transport,
-            &|pixels| progress.inc(pixels * u64::from(spp)),
-        )?;
+        let (film, counters, adaptive) = match &p.render.target {
+            None => {
+                progress.set_length(u64::from(w) * u64::from(h) * u64::from(spp), "samples");
+                let (film, counters) = render_image(&scene, &camera, repr, responses, sampling, transport, &|pixels| progress.inc(pixels * u64::from(spp)))?;
+                (film, counters, None)
+            }
+            Some(target) => {
+                let on_round = |planned| progress.set_length(planned, "samples");
+                let (film, counters, a) = render_image_adaptive(&scene, &camera, repr, responses, sampling, transport, target, &on_round, &|n| progress.inc(n))?;
+                (film, counters, Some(a))
+            }
+        };
         let seconds = start.elapsed().as_secs_f64();
         let exposure = p.render.exposure.map_or(1.0, |e| e.factor());
         write_exr_file(&ctx.out_dir().join("render.exr"), w, h, sensor::exr_layers(&film, exposure))?;
@@ -632,7 +641,8 @@ impl Stage for RenderStage {
             (
                 "render",
                 format!(
-                    "The render, {w}×{h} px at {spp} samples per pixel: its XYZ as sRGB at exposure {} (the mean luminance to mid-grey)",
+                    "The render, {w}×{h} px at {}: its XYZ as sRGB at exposure {} (the mean luminance to mid-grey)",
+                    adaptive.as_ref().map_or(format!("{spp} samples per pixel"), |a| format!("{} samples per pixel on average (adaptive, relative error ≤ {})", number(a.spp_mean), a.target.rel_error)),
                     number(preview_exposure)
                 ),
             ),
@@ -663,6 +673,9 @@ impl Stage for RenderStage {
         if !p.charts.is_empty() {
             ctx.write_json("chart.json", &chart_pixels(p, &camera))?;
         }
+        if let Some(a) = &adaptive {
+            record_adaptive(ctx, a)?;
+        }
         ctx.set_meta("seconds", seconds);
         ctx.set_meta("paths", counters.paths);
         ctx.set_meta("rays", counters.rays);
@@ -681,6 +694,31 @@ impl Stage for RenderStage {
         }
         Ok(())
     }
+}
+
+/// What an adaptive render did, into `adaptive.json`, the metadata and the log: the error it
+/// achieved, the samples it used, the tiles that fell short and why, and, when the clock
+/// stopped it, that the output is not reproducible.
+fn record_adaptive(ctx: &mut StageContext, a: &Adaptive) -> anyhow::Result<()> {
+    ctx.write_json("adaptive.json", a)?;
+    ctx.set_meta("target", a.summary());
+    ctx.set_meta("target_stop", serde_json::to_value(a.stop)?);
+    ctx.set_meta("target_max_error_bound", a.max_upper);
+    ctx.set_meta("target_max_error_estimate", a.max_estimate);
+    ctx.set_meta("target_mean_error_estimate", a.mean_estimate);
+    ctx.set_meta("target_tiles_short", a.short.len());
+    ctx.set_meta("spp_mean", a.spp_mean);
+    ctx.set_meta("spp_min", a.spp_min);
+    ctx.set_meta("spp_max", a.spp_max);
+    ctx.set_meta("reproducible", a.reproducible);
+    match a.stop {
+        Stop::Met => tracing::info!("render.target: {}", a.summary()),
+        Stop::MaxSpp | Stop::MaxSeconds => {
+            let tiles: Vec<String> = a.short.iter().map(|s| format!("({}, {}) at {} spp: bound {:.4}", s.tile.x0, s.tile.y0, s.tile.spp, s.tile.upper)).collect();
+            tracing::warn!("render.target: {}; short tiles (left, top): {}", a.summary(), tiles.join(", "));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -743,6 +781,7 @@ pub(crate) mod tests {
                 strategy: Strategy::Mis,
                 exposure: None,
                 observer: crate::spectrum::Observer::Cie1931TwoDegree,
+                target: None,
             },
         }
     }
@@ -1061,6 +1100,37 @@ pub(crate) mod tests {
                 assert!(ml > 0.0);
             }
         }
+    }
+
+    /// The Cornell experiment with a `render.target` runs adaptively through the stage and
+    /// records it: `adaptive.json`, the metadata, and the samples-per-pixel map in the EXR.
+    #[test]
+    fn a_target_renders_adaptively_and_is_recorded() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"));
+        let text = std::fs::read_to_string(dir.join("cornell_box.yaml")).unwrap();
+        let mut manifest: crate::manifest::Manifest = serde_saphyr::from_str(&text).unwrap();
+        let r = manifest.render.as_mut().unwrap();
+        (r.resolution, r.spp) = ([24, 20], 4);
+        r.spectral = SpectralSpec::Bins { count: 4, lo_nm: 400.0, hi_nm: 700.0 };
+        r.target = Some(crate::render::adaptive::AccuracyTarget { rel_error: 0.2, confidence: 0.95, max_spp: 64, max_seconds: None });
+        let mut builder = crate::dag::PlanBuilder::default();
+        crate::stages::plan(&manifest, &mut crate::manifest::Reads::new(dir.to_path_buf()), "cornell_box", &mut builder).unwrap();
+        let node = builder.nodes().iter().find(|n| n.stage.kind() == "render").unwrap();
+        let out = tempfile::tempdir().unwrap();
+        let mut ctx = StageContext::new(BTreeMap::new(), out.path().to_path_buf(), crate::progress::Progress::hidden());
+        node.stage.run(&mut ctx).unwrap();
+        let a: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("adaptive.json")).unwrap()).unwrap();
+        let meta = ctx.meta();
+        assert_eq!(meta["reproducible"], true);
+        assert_eq!(a["stop"], meta["target_stop"]);
+        assert!(a["tiles"].as_array().unwrap().len() == 4 && a["rounds"].as_u64().unwrap() >= 1, "{a}");
+        assert!(meta["target"].as_str().unwrap().starts_with("relative error ≤ 0.2 at confidence 0.95"), "{meta:?}");
+        let exr = exr::prelude::read_all_flat_layers_from_file(out.path().join("render.exr")).unwrap();
+        let samples = exr.layer_data.iter().find(|l| l.attributes.layer_name.as_ref().is_some_and(|n| n == "samples")).unwrap();
+        let spp: Vec<f32> = samples.channel_data.list[0].sample_data.values_as_f32().collect();
+        let (lo, hi) = spp.iter().fold((f32::MAX, 0f32), |(lo, hi), &n| (lo.min(n), hi.max(n)));
+        assert_eq!((f64::from(lo), f64::from(hi)), (meta["spp_min"].as_f64().unwrap(), meta["spp_max"].as_f64().unwrap()));
+        assert!(lo >= 4.0 && hi <= 64.0);
     }
 
     /// 1 thread and 2 threads write identical EXR bytes.
