@@ -309,6 +309,9 @@ pub fn check_sections(manifest: &Manifest, cx: &mut CheckCx) {
     if let Some(study) = &manifest.spectral_resolution {
         study.check(cx);
     }
+    if let Some(study) = &manifest.convergence {
+        study.check(cx);
+    }
     if let Some(camera) = &manifest.camera {
         camera.check(cx);
         if let super::camera::CameraSection::From(stage) = camera

@@ -22,6 +22,7 @@ pub mod camera;
 pub mod chart;
 pub mod check;
 pub mod compare;
+pub mod convergence;
 pub mod diagnostics;
 pub mod fit;
 pub mod floats;
@@ -84,6 +85,9 @@ pub struct Manifest {
     /// A study of the spectral representation's colour error and cost.
     #[serde(default)]
     pub spectral_resolution: Option<study::SpectralResolutionSection>,
+    /// A study of the render's error against samples and time, configuration by configuration.
+    #[serde(default)]
+    pub convergence: Option<convergence::ConvergenceSection>,
     /// Parameters to sweep over. Not serialised: a variant is the manifest with the sweep
     /// applied, and the sweep itself is no parameter of any stage.
     #[serde(default, skip_serializing)]

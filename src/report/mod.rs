@@ -149,7 +149,7 @@ const SECTIONS: &[(&str, &str)] = &[
 pub fn section(kind: &str) -> &'static str {
     match kind {
         "photograph" | "calibrate" | "calibration_accuracy" => "calibration",
-        "render" | "spectral_resolution" => "render",
+        "render" | "spectral_resolution" | "convergence" => "render",
         "compare" => "comparison",
         _ => "other",
     }

@@ -9,6 +9,7 @@
 pub mod calibrate;
 pub mod calibration_accuracy;
 pub mod compare;
+pub mod convergence;
 pub mod photograph;
 pub mod render;
 pub mod report;
@@ -130,6 +131,7 @@ pub const PLANNERS: &[(&str, PlanFn)] = &[
     ("calibration_accuracy", calibration_accuracy::plan),
     ("render", render::plan),
     ("compare", compare::plan),
+    ("convergence", convergence::plan),
 ];
 
 /// Plans every stage a manifest without a sweep asks for: [`plan_variant`] of the manifest
