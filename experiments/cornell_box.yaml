@@ -5,8 +5,11 @@ description: >
   The Cornell box from its measured data (Cornell Program of Computer Graphics): geometry,
   the white, red and green Lambertian reflectances and the lamp's emission spectrum, seen by
   the Cornell camera (position (278, 273, -800) mm, focal length 35 mm, 25 mm film) through
-  a Nikon D810's measured sensitivities. Spectral path tracing with 16 box bins over
-  400-700 nm (the measured range), next-event estimation and MIS, depth 8.
+  a Nikon D810's measured sensitivities. Spectral path tracing with box bins over 400-700 nm
+  (the measured range), as many as the scene's own colours need: the fewest whose CIEDE2000
+  error on every light the box can make (the lamp times products of up to three of its
+  reflectances, since the walls light each other) is within 0.5; 16 bins miss it on the
+  saturated walls. Next-event estimation and MIS, depth 8.
 spectra:
   white: {csv: {file: ../data/cornell_box/reflectance_4nm.csv, column: white, outside: hold, reflectance: true}}
   red: {csv: {file: ../data/cornell_box/reflectance_4nm.csv, column: red, outside: hold, reflectance: true}}
@@ -51,5 +54,5 @@ render:
   max_depth: 8
   rr_depth: 5
   seed: 0
-  spectral: {bins: {count: 16, lo_nm: 400, hi_nm: 700}}
+  spectral: {auto: {delta_e: 0.5, bounces: 3}}
   strategy: mis

@@ -809,7 +809,8 @@ pub(crate) mod tests {
         crate::stages::plan(&manifest, &mut crate::manifest::Reads::new(dir.to_path_buf()), "cornell_box", &mut builder).unwrap();
         let stage = &builder.nodes().iter().find(|n| n.stage.kind() == "render").unwrap().stage;
         let planned: RenderParams = serde_json::from_value(stage.params()).unwrap();
-        let mut expected = cornell(256, 256, bins16());
+        let auto = crate::manifest::render::AutoBins { delta_e: 0.5, lo_nm: 400.0, hi_nm: 700.0, bounces: 3 };
+        let mut expected = cornell(256, 256, SpectralSpec::Auto(auto));
         // The YAML's paths are relative to experiments/.
         for o in &mut expected.objects {
             if let ShapeSpec::Mesh { file, .. } = &mut o.shape {
@@ -862,6 +863,9 @@ pub(crate) mod tests {
         assert!(thrice.trials.last().unwrap().worst.contains(" × "), "{}", thrice.summary());
     }
 
+    /// The spectral line of `experiments/cornell_box.yaml`, which the tests below replace.
+    const SHIPPED_SPECTRAL: &str = "spectral: {auto: {delta_e: 0.5, bounces: 3}}";
+
     /// What the render planner once refused is refused by the manifest's checks, at the
     /// line it was written on, so planning a checked manifest cannot fail; mesh contents are
     /// read when the stage runs.
@@ -872,8 +876,9 @@ pub(crate) mod tests {
         for (from, to, want, at) in [
             ("      material: green", "      material: greeen", "unknown material `greeen` (did you mean `green`?); add it to `scene.materials`", None),
             ("reflectance: red}", "reflectance: rose}", "unknown spectrum `rose`", None),
-            ("count: 16", "count: 0", "there must be one bin at least", None),
-            ("count: 16", "count: 17", "render.spectral.bins.count = 17: the renderer carries", None),
+            (SHIPPED_SPECTRAL, "spectral: {bins: {count: 0, lo_nm: 400, hi_nm: 700}}", "there must be one bin at least", None),
+            (SHIPPED_SPECTRAL, "spectral: {bins: {count: 17, lo_nm: 400, hi_nm: 700}}", "render.spectral.bins.count = 17: the renderer carries", None),
+            (SHIPPED_SPECTRAL, "spectral: {auto: {delta_e: -1}}", "delta_e", None),
             ("direction: [0, 0, 1]", "direction: [0, 1, 0]", "`up` is parallel to the view direction", Some("  view:")),
             ("focal_length_mm: 35", "fov_deg: 35", "give `fov_deg`, or `focal_length_mm` with `film_mm`", Some("  view:")),
             ("spp: 256", "spp: 0", "render.spp = 0; it must be 1 or more", None),
