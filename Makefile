@@ -20,14 +20,16 @@ test:
 ## Benchmarks; each prints a table, and all of them go to target/bench.md: the pipeline
 ## (whole photomatch processes at 500 and 5,000 stages, beside ninja when it is installed),
 ## spectra, the renderer (Cornell box beside its converged reference, and Mitsuba 3 on the
-## same scene in the same run when it is installed), calibration fits.
-bench:
+## same scene in the same run when it is installed), the cost of an unused feature in
+## instructions (callgrind, when valgrind is installed), calibration fits.
+bench: build
 	@mkdir -p target && : > target/bench.md
 	set -o pipefail; $(CARGO) bench --locked --bench pipeline | tee -a target/bench.md
 	set -o pipefail; $(CARGO) bench --locked --bench spectrum | tee -a target/bench.md
 	set -o pipefail; $(CARGO) bench --locked --bench render | tee -a target/bench.md
 	if python3 -c 'import mitsuba' 2>/dev/null; then set -o pipefail; python3 bench/mitsuba_cornell.py | tee -a target/bench.md; \
 	else echo "Mitsuba 3 not installed (pip install mitsuba; Debian libllvm19): no side-by-side row" | tee -a target/bench.md; fi
+	set -o pipefail; bench/unused_feature.sh | tee -a target/bench.md
 	set -o pipefail; $(CARGO) bench --locked --bench calibration | tee -a target/bench.md
 
 ## Fuzzes the manifest parser for ten minutes (needs cargo-fuzz and nightly; see fuzz/README.md).
