@@ -6,7 +6,7 @@ description: >
   recessed LED downlight's measured IES distribution with an incandescent 2856 K spectrum,
   seen by a 35 mm thin-lens camera at f/8. The photographs come from the `photograph`
   stage: two chart photographs (CIE A and D65), sRGB-encoded, calibrate the camera's
-  sensitivities (in the PCA prior of the other cameras); one photograph of the scene, made with a
+  sensitivities (a fine basis with cross-validated smoothness); one photograph of the scene, made with a
   Phong exponent only that stage knows, is compared with the renders through the calibrated
   camera at nine log-spaced exponents, over the sphere and the chart's patches.
 spectra:
@@ -38,7 +38,14 @@ calibrate:
   # that curve rather than fitting one to the six greys, whose fit is the study's largest
   # colour error (chart ΔE00 3.4 instead of 1.1 on this scene; issue 14).
   response: {given: srgb}
-  basis: {prior: {components: 3, cameras: ../data/cameras, exclude: [rawtoaces_nikon_d5100.csv]}}
+  # A fine basis with cross-validated smoothness, not the PCA prior of the other cameras:
+  # with the photographed camera's family left out (calibration_accuracy), the prior meets
+  # the targets on 8 of 40 cameras and its residuals exceed the patches' noise on all 40;
+  # fine + CV meets them on 30 of 40 and fits within the noise. On these photographs: curves
+  # 8.0/2.0/2.6 % (R/G/B) instead of the prior's 6.0/2.0/10.3 %, chart ΔE00 1.09 instead of
+  # 1.14, and no "outside the prior" flag.
+  basis: {fine: {step_nm: 10}}
+  smoothness: cross_validated
   wavelengths: [400, 720, 10]
   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv
 camera: {from: calibrate}
