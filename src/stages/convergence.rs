@@ -612,19 +612,23 @@ mod tests {
         builder
     }
 
-    /// Runs the planned reference (node 0) and convergence stage (node 1); the report's JSON.
-    fn run_study(text: &str) -> ConvergenceReport {
-        let builder = plan_text(text);
-        let nodes = builder.nodes();
-        assert_eq!((nodes[0].stage.kind(), nodes[1].stage.kind()), ("render", "convergence"));
-        let reference = tempfile::tempdir().unwrap();
-        let mut ctx = StageContext::new(BTreeMap::new(), reference.path().to_path_buf(), crate::progress::Progress::hidden());
-        nodes[0].stage.run(&mut ctx).unwrap();
-        let files = BTreeMap::from([("render.exr".to_string(), reference.path().join("render.exr"))]);
+    /// Runs the planned reference (node 0); the artifact a convergence stage reads it as.
+    fn run_reference(builder: &crate::dag::PlanBuilder, dir: &std::path::Path) -> Artifact {
+        let node = &builder.nodes()[0];
+        assert_eq!(node.stage.kind(), "render");
+        let mut ctx = StageContext::new(BTreeMap::new(), dir.to_path_buf(), crate::progress::Progress::hidden());
+        node.stage.run(&mut ctx).unwrap();
+        Artifact { files: BTreeMap::from([("render.exr".to_string(), dir.join("render.exr"))]), meta: Default::default() }
+    }
+
+    /// Runs the planned convergence stage (node 1) against `reference`; the report's JSON.
+    fn run_convergence(builder: &crate::dag::PlanBuilder, reference: Artifact) -> ConvergenceReport {
+        let node = &builder.nodes()[1];
+        assert_eq!(node.stage.kind(), "convergence");
         let out = tempfile::tempdir().unwrap();
-        let inputs = BTreeMap::from([(REFERENCE.to_string(), Artifact { files, meta: Default::default() })]);
+        let inputs = BTreeMap::from([(REFERENCE.to_string(), reference)]);
         let mut ctx = StageContext::new(inputs, out.path().to_path_buf(), crate::progress::Progress::hidden());
-        nodes[1].stage.run(&mut ctx).unwrap();
+        node.stage.run(&mut ctx).unwrap();
         for f in ["convergence.html", "convergence_spp.svg", "convergence_seconds.svg"] {
             assert!(out.path().join("report").join(f).is_file(), "{f}");
         }
@@ -632,27 +636,38 @@ mod tests {
     }
 
     /// Issue 16's test: independent sampling converges as 1/n. The reference is the same
-    /// estimator (3 bins, depth 3) under another seed at 16 × the samples, so the studied
-    /// render has no floor and E[relMSE] = V/n exactly, after the reference's noise is
-    /// subtracted. The seed is fixed, so the test is deterministic: it gives the same slope
-    /// every run. How far the slope spreads over seeds has not been measured yet, so the
-    /// chance that a reseeded run falls outside ±0.1 is not known.
+    /// estimator (3 bins, depth 3) under another seed at 16 × the samples, so E[relMSE] =
+    /// V/n exactly once the reference's noise is subtracted. One run's fitted slope is a
+    /// noisy estimate of that: over 30 seeds (release build, 32 × 32 px, 256 spp) it was
+    /// −1.011 with a standard deviation of 0.067 (at 16 × 16 px, 0.17: a few pixels' rare
+    /// bright paths decide the curve), so a single seed would miss ±0.1 one time in seven.
+    /// The slope is therefore fitted to the mean curve of [`SEEDS`] seeds against one
+    /// reference: over subsets of those 30 seeds it was −1.02 with a standard deviation of
+    /// 0.018 (finite-population corrected; least-squares slopes over all snapshots, which
+    /// the fit's floor B ≈ 0 makes the same points [`slope`] uses), putting the nearer bound 4.3 σ away: a reseeded
+    /// run fails with probability below 10⁻⁴ (normal tails).
     #[test]
     fn independent_sampling_converges_with_slope_minus_one() {
-        let study = run_study(&independent_study(0));
-        let c = &study.configurations[0];
-        let s = c.slope.expect("a slope over the whole curve");
-        assert!((s + 1.0).abs() < 0.1, "slope {s}: {:?}", c.snapshots);
-        // The fitted floor is not zero (B ≈ V/512 on this seed, unexplained yet): only bounded here.
-        assert!(c.fit.bias < c.fit.variance / 256.0, "floor above the variance at 256 spp: {:?}", c.fit);
-        assert!(study.reference_noise > 0.0 && study.reference_noise < c.snapshots.last().unwrap().rel_mse / 8.0, "{}", study.reference_noise);
+        const SEEDS: u32 = 16;
+        let reference_dir = tempfile::tempdir().unwrap();
+        let reference = run_reference(&plan_text(&independent_study(0)), reference_dir.path());
+        let studies: Vec<ConvergenceReport> = (0..SEEDS).map(|seed| run_convergence(&plan_text(&independent_study(seed)), reference.clone())).collect();
+        let curves: Vec<&Vec<Snapshot>> = studies.iter().map(|s| &s.configurations[0].snapshots).collect();
+        let mean: Vec<(f64, f64)> = (0..curves[0].len()).map(|i| (f64::from(curves[0][i].spp), curves.iter().map(|c| c[i].rel_mse).sum::<f64>() / f64::from(SEEDS))).collect();
+        let fit = fit_bias_variance(&mean);
+        let s = slope(&mean, fit).expect("a slope over the whole curve");
+        assert!((s + 1.0).abs() < 0.1, "slope {s} of the mean curve {mean:?}");
+        // No floor of its own: below the variance at the largest sample count.
+        assert!(fit.bias < fit.variance / 256.0, "floor above the variance at 256 spp: {fit:?}");
+        let noise = studies[0].reference_noise;
+        assert!(noise > 0.0 && noise < mean.last().unwrap().1 / 8.0, "{noise}");
     }
 
     fn independent_study(seed: u32) -> String {
         format!(
             "version: 1
 convergence:
-  scenes: [{{manifest: cornell_box.yaml, resolution: [16, 16]}}]
+  scenes: [{{manifest: cornell_box.yaml, resolution: [32, 32]}}]
   max_spp: 256
   seed: {seed}
   baseline: {{spectral: {{bins: {{count: 3, lo_nm: 400, hi_nm: 700}}}}, sampler: independent, strategy: mis, max_depth: 3, rr_depth: 5}}
