@@ -123,13 +123,18 @@ pub const WHITE_LEVEL: f64 = 0.85;
 /// at [`WHITE_LEVEL`], shot noise `trial.noise` at full scale and read noise a tenth of it,
 /// the sRGB curve, 8-bit codes. Returns what a photographer knows and the images.
 pub fn photographs(trial: &Trial) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>)> {
+    photographs_through(trial, &ResponseCurve::Srgb)
+}
+
+/// As [`photographs`], through the camera's `response` curve instead of sRGB.
+pub fn photographs_through(trial: &Trial, response: &ResponseCurve) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>)> {
     let [width, height] = PHOTO_SIZE;
     let layout = Layout { width, height, corners: crate::stages::photograph::default_corners(width, height) };
     let mut inputs = Vec::new();
     let mut images = Vec::new();
     for (l, lamp) in trial.lamps.iter().enumerate() {
         let t = synth::exposure_for(trial.truth, lamp, trial.reflectances, WHITE_LEVEL)?;
-        let sensor = Sensor { shot_noise: trial.noise, read_noise: 0.1 * trial.noise, response: ResponseCurve::Srgb, seed: trial.seed * 64 + l as u64 };
+        let sensor = Sensor { shot_noise: trial.noise, read_noise: 0.1 * trial.noise, response: response.clone(), seed: trial.seed * 64 + l as u64 };
         let mut photo = synth::photograph(trial.truth, lamp, trial.reflectances, t, &layout, &sensor)?;
         // What `Photo::write` with `Format::Png8` and reading back give.
         for v in photo.pixels.iter_mut().flatten() {

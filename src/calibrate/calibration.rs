@@ -13,6 +13,7 @@ use super::chart::{self, ChartLocation, NEUTRALS, Orientation, PatchSample};
 use super::grid::Grid;
 use super::model_selection::{self, Candidate, Selection};
 use super::illumination::Gradient;
+use super::joint_response::{self, JointReport, PhotoCodes};
 use super::misfit::{self, Misfit};
 use super::mosaic::{self, Pattern};
 use super::photo::Photo;
@@ -45,6 +46,13 @@ pub enum ResponseMode {
     Bracket {
         /// The smoothness weight λ.
         smoothness: f64,
+    },
+    /// Jointly with the sensitivities from every patch of every photograph, starting from
+    /// the greys' curve ([`joint_response`]): one curve shared by the channels, a monotone
+    /// spline.
+    Joint {
+        /// Spline intervals ([`joint_response::INTERVALS`]; 8 by default).
+        intervals: usize,
     },
 }
 
@@ -174,6 +182,9 @@ pub struct Calibration {
     /// Photographs left out as too dark or clipped ([`bracket`]); `photos` holds the others.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub dropped: Vec<Dropped>,
+    /// With [`ResponseMode::Joint`], what the joint fit of curve and sensitivities did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_response: Option<JointReport>,
 }
 
 /// A photograph read and its chart located: the image, each patch's code values, the
@@ -229,7 +240,7 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
     let photos: Vec<PhotoInput> = photos.iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, p)| p.clone()).collect();
     let located: Vec<_> = located.into_iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, l)| l).collect();
     let code_means: Vec<_> = code_means.into_iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, c)| c).collect();
-    let response = find_response(&photos, settings, &code_means)?;
+    let (response, joint_response) = find_response(&photos, settings, &code_means)?;
     let mut out = Vec::new();
     let mut observations = Vec::new();
     for ((p, (photo, codes, refined_corners, location)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
@@ -285,7 +296,7 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
     let curve = |c: usize| settings.grid.to_spectrum(fit.channels[c].curve.clone());
     let sensitivities = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
     let misfit = misfit::test(&fit);
-    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), basis: kind, selection, dropped, misfit })
+    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), basis: kind, selection, dropped, misfit, joint_response })
 }
 
 /// `lin` (each patch's linear pixel values) divided by the light the flat field of `p`
@@ -361,34 +372,45 @@ fn grey_radiances(settings: &Settings, lamp: &Spectrum) -> Vec<f64> {
     NEUTRALS.iter().map(|&p| integrate_product(&[&settings.reflectances[p], lamp], lo, hi)).collect()
 }
 
-fn find_response(photos: &[PhotoInput], settings: &Settings, codes: &[Vec<PatchSample>]) -> anyhow::Result<[ResponseCurve; 3]> {
+/// The greys' curve: fitted to the six neutral patches of the first photograph, one curve
+/// per channel or one shared.
+fn greys_response(photos: &[PhotoInput], settings: &Settings, codes: &[Vec<PatchSample>], order: usize, per_channel: bool) -> anyhow::Result<[ResponseCurve; 3]> {
+    let radiance = grey_radiances(settings, &photos[0].lamp);
+    // Unclipped greys with signal above the first code levels.
+    let group = |c: usize| {
+        let (codes, relative) = NEUTRALS
+            .iter()
+            .zip(&radiance)
+            .filter(|&(&p, _)| !codes[0][p].clipped[c] && codes[0][p].mean[c] > MIN_CODE)
+            .map(|(&p, &r)| (codes[0][p].mean[c], r))
+            .unzip();
+        response_fit::GreyGroup { codes, relative }
+    };
+    let fit = |groups: &[response_fit::GreyGroup], what: &str| {
+        response_fit::fit_polynomial(groups, order).map_err(|e| anyhow::anyhow!("{}: {what}: {e}", photos[0].path.display()))
+    };
+    if per_channel {
+        Ok([fit(&[group(0)], "red channel")?, fit(&[group(1)], "green channel")?, fit(&[group(2)], "blue channel")?])
+    } else {
+        let shared = fit(&[group(0), group(1), group(2)], "shared response")?;
+        Ok([shared.clone(), shared.clone(), shared])
+    }
+}
+
+/// Code values at or below this (two 8-bit codes) carry no usable signal for a response fit.
+const MIN_CODE: f64 = 2.0 / 255.0;
+
+/// The degree of the greys' polynomial the joint fit starts from (S-shaped curves need 5,
+/// [`response_fit::fit_polynomial`]).
+const JOINT_START_ORDER: usize = 5;
+
+fn find_response(photos: &[PhotoInput], settings: &Settings, codes: &[Vec<PatchSample>]) -> anyhow::Result<([ResponseCurve; 3], Option<JointReport>)> {
     match &settings.response {
         ResponseMode::Given(curve) => {
             curve.validate()?;
-            Ok([curve.clone(), curve.clone(), curve.clone()])
+            Ok(([curve.clone(), curve.clone(), curve.clone()], None))
         }
-        ResponseMode::Greys { order, per_channel } => {
-            let radiance = grey_radiances(settings, &photos[0].lamp);
-            // Unclipped greys with signal above the first code levels.
-            let group = |c: usize| {
-                let (codes, relative) = NEUTRALS
-                    .iter()
-                    .zip(&radiance)
-                    .filter(|&(&p, _)| !codes[0][p].clipped[c] && codes[0][p].mean[c] > 2.0 / 255.0)
-                    .map(|(&p, &r)| (codes[0][p].mean[c], r))
-                    .unzip();
-                response_fit::GreyGroup { codes, relative }
-            };
-            let fit = |groups: &[response_fit::GreyGroup], what: &str| {
-                response_fit::fit_polynomial(groups, *order).map_err(|e| anyhow::anyhow!("{}: {what}: {e}", photos[0].path.display()))
-            };
-            if *per_channel {
-                Ok([fit(&[group(0)], "red channel")?, fit(&[group(1)], "green channel")?, fit(&[group(2)], "blue channel")?])
-            } else {
-                let shared = fit(&[group(0), group(1), group(2)], "shared response")?;
-                Ok([shared.clone(), shared.clone(), shared])
-            }
-        }
+        ResponseMode::Greys { order, per_channel } => Ok((greys_response(photos, settings, codes, *order, *per_channel)?, None)),
         ResponseMode::Bracket { smoothness } => {
             let channel = |c: usize| {
                 let shots: Vec<response_fit::BracketShot> = photos
@@ -398,7 +420,26 @@ fn find_response(photos: &[PhotoInput], settings: &Settings, codes: &[Vec<PatchS
                     .collect();
                 response_fit::debevec_malik(&shots, 256, *smoothness)
             };
-            Ok([channel(0)?, channel(1)?, channel(2)?])
+            Ok(([channel(0)?, channel(1)?, channel(2)?], None))
+        }
+        ResponseMode::Joint { intervals } => {
+            let [start, ..] = greys_response(photos, settings, codes, JOINT_START_ORDER, false)?;
+            let grid = &settings.grid;
+            let with_signal = |s: &PatchSample, c: usize| !s.clipped[c] && s.mean[c] > MIN_CODE && start.to_linear(s.mean[c]) >= NEAR_BLACK;
+            let shots: Vec<PhotoCodes> = photos
+                .iter()
+                .zip(codes)
+                .map(|(p, cs)| PhotoCodes {
+                    lamp: grid.sample(&p.lamp),
+                    exposure: p.exposure,
+                    codes: cs.iter().map(|s| s.mean).collect(),
+                    usable: cs.iter().map(|s| std::array::from_fn(|c| with_signal(s, c))).collect(),
+                })
+                .collect();
+            let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| grid.sample(r)).collect();
+            let basis = Basis::new(&settings.basis, grid, &settings.training)?;
+            let (curve, report) = joint_response::fit(grid, &reflectances, &shots, &basis, &settings.smoothness, &start, *intervals)?;
+            Ok(([curve.clone(), curve.clone(), curve], Some(report)))
         }
     }
 }

@@ -13,6 +13,7 @@ pub mod families;
 pub mod grid;
 pub mod homography;
 pub mod illumination;
+pub mod joint_response;
 pub mod misfit;
 pub mod model_selection;
 pub mod mosaic;

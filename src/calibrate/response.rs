@@ -44,6 +44,14 @@ pub enum ResponseCurve {
         /// x at each code value, non-decreasing, last value 1.
         linear: Vec<f64>,
     },
+    /// A monotone cubic B-spline x = Σ_j c_j B_j(v) on m intervals whose knots are (i/m)²,
+    /// i = 0 … m (uniform in √v, so the dark codes, where x falls like v^2.4, get fine knots):
+    /// m + 3 coefficients, c_0 = 0, c_last = 1, non-decreasing, hence x(0) = 0, x(1) = 1 and
+    /// x monotone ([`spline_basis`]; from every patch, [`super::joint_response`]).
+    Spline {
+        /// c_0 … c_{m+2}.
+        coefficients: Vec<f64>,
+    },
 }
 
 impl ResponseCurve {
@@ -68,6 +76,14 @@ impl ResponseCurve {
                 linear.len() >= 2 && linear.windows(2).all(|w| w[1] >= w[0]) && linear.iter().all(|x| x.is_finite()),
                 "tabulated response needs two or more finite, non-decreasing values"
             ),
+            ResponseCurve::Spline { coefficients } => anyhow::ensure!(
+                coefficients.len() >= 4
+                    && coefficients.iter().all(|c| c.is_finite())
+                    && coefficients.windows(2).all(|w| w[1] >= w[0])
+                    && coefficients[0] == 0.0
+                    && coefficients[coefficients.len() - 1] == 1.0,
+                "spline response needs four or more finite, non-decreasing coefficients from 0 to 1, got {coefficients:?}"
+            ),
         }
         Ok(())
     }
@@ -89,6 +105,7 @@ impl ResponseCurve {
                 let i = (t.floor() as usize).min(linear.len() - 2);
                 linear[i] + (t - i as f64) * (linear[i + 1] - linear[i])
             }
+            ResponseCurve::Spline { coefficients } => spline_basis(coefficients.len() - 3, u).iter().zip(coefficients).map(|(b, c)| b * c).sum(),
         }
     }
 
@@ -106,7 +123,7 @@ impl ResponseCurve {
                 let u = x.powf(1.0 / gamma);
                 u - contrast * (std::f64::consts::TAU * u).sin() / std::f64::consts::TAU
             }
-            ResponseCurve::Polynomial { .. } | ResponseCurve::Table { .. } => bisect(|v| self.to_linear(v), x),
+            ResponseCurve::Polynomial { .. } | ResponseCurve::Table { .. } | ResponseCurve::Spline { .. } => bisect(|v| self.to_linear(v), x),
         }
     }
 
@@ -117,6 +134,41 @@ impl ResponseCurve {
         let sum: f64 = (0..n).map(|i| 0.05 + 0.9 * i as f64 / (n - 1) as f64).map(|v| (self.to_linear(v) - other.to_linear(v)).powi(2)).sum();
         (sum / n as f64).sqrt()
     }
+
+    /// The largest relative difference of two inverse responses over code values 0.05 … 0.95
+    /// once one is scaled onto the other: with q(v) = x_self(v)/x_other(v) and the minimax
+    /// scale k = 2/(max q + min q), max |k q − 1| = (max q − min q)/(max q + min q). A scale is
+    /// no error: exposure and lamp power are relative, so the sensitivities absorb it, and
+    /// x(1) = 1 is extrapolated above the brightest patch. Infinite where one curve is zero
+    /// and the other is not.
+    pub fn relative_difference(&self, other: &ResponseCurve) -> f64 {
+        self.relative_difference_over(other, 0.05, 0.95)
+    }
+
+    /// [`ResponseCurve::relative_difference`] over codes `lo` … `hi` (91 codes).
+    pub fn relative_difference_over(&self, other: &ResponseCurve, lo: f64, hi: f64) -> f64 {
+        let q: Vec<f64> = (0..91).map(|i| lo + (hi - lo) * i as f64 / 90.0).map(|v| self.to_linear(v) / other.to_linear(v)).collect();
+        let (lo, hi) = q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| (lo.min(*q), hi.max(*q)));
+        if lo > 0.0 && hi.is_finite() { (hi - lo) / (hi + lo) } else { f64::INFINITY }
+    }
+}
+
+/// Values at code `v` (clamped to [0, 1]) of the m + 3 clamped cubic B-splines on the knots
+/// (i/m)², i = 0 … m ([`ResponseCurve::Spline`]), by the Cox–de Boor recursion (de Boor
+/// 1978, "A practical guide to splines", ch. IX); they are non-negative and sum to 1.
+pub fn spline_basis(m: usize, v: f64) -> Vec<f64> {
+    let v = v.clamp(0.0, 1.0);
+    let mut t = vec![0.0; 3];
+    t.extend((0..=m).map(|i| (i as f64 / m as f64).powi(2)));
+    t.extend([1.0; 3]);
+    // Degree 0: the indicator of the knot span holding v; v = 1 belongs to the last one.
+    let last = t.len() - 5;
+    let mut b: Vec<f64> = (0..t.len() - 1).map(|i| if (t[i] <= v && v < t[i + 1]) || (v >= 1.0 && i == last) { 1.0 } else { 0.0 }).collect();
+    let ratio = |num: f64, den: f64| if den > 0.0 { num / den } else { 0.0 };
+    for d in 1..=3 {
+        b = (0..b.len() - 1).map(|i| ratio(v - t[i], t[i + d] - t[i]) * b[i] + ratio(t[i + d + 1] - v, t[i + d + 1] - t[i + 1]) * b[i + 1]).collect();
+    }
+    b
 }
 
 /// The t ∈ [0, 1] with f(t) = y for a non-decreasing f with f(0) = 0, f(1) = 1 (60 halvings,
@@ -142,7 +194,41 @@ mod tests {
             ResponseCurve::SCurve { gamma: 2.2, contrast: 0.5 },
             ResponseCurve::Polynomial { coefficients: vec![0.2, 0.5, 0.3] },
             ResponseCurve::Table { linear: vec![0.0, 0.1, 0.4, 1.0] },
+            ResponseCurve::Spline { coefficients: vec![0.0, 0.0, 0.02, 0.1, 0.3, 0.6, 1.0] },
         ]
+    }
+
+    /// The basis is a partition of unity with non-negative members, so non-decreasing
+    /// coefficients from 0 to 1 give a curve from 0 to 1; and it reproduces a straight line
+    /// (the coefficients of x = v are the Greville abscissae, the means of three knots).
+    #[test]
+    fn the_spline_basis_sums_to_one_and_reproduces_a_line() {
+        for m in [2, 5, 8] {
+            let mut t = vec![0.0; 3];
+            t.extend((0..=m).map(|i| (i as f64 / m as f64).powi(2)));
+            t.extend([1.0; 3]);
+            let greville: Vec<f64> = (0..m + 3).map(|j| (t[j + 1] + t[j + 2] + t[j + 3]) / 3.0).collect();
+            let line = ResponseCurve::Spline { coefficients: greville };
+            line.validate().unwrap();
+            for i in 0..=100 {
+                let v = i as f64 / 100.0;
+                let b = spline_basis(m, v);
+                assert_eq!(b.len(), m + 3);
+                assert!(b.iter().all(|x| *x >= 0.0) && (b.iter().sum::<f64>() - 1.0).abs() < 1e-12, "m {m}, v {v}: {b:?}");
+                assert!((line.to_linear(v) - v).abs() < 1e-12, "m {m}, v {v}: {}", line.to_linear(v));
+            }
+        }
+    }
+
+    #[test]
+    fn the_relative_difference_ignores_a_scale_and_sees_a_shape() {
+        let s = ResponseCurve::Srgb;
+        let half = ResponseCurve::Table { linear: (0..=1000).map(|i| 0.5 * s.to_linear(i as f64 / 1000.0)).collect() };
+        assert!(half.relative_difference(&s) < 1e-3, "{}", half.relative_difference(&s));
+        // γ 2.2 against γ 2.4: the ratio v^−0.2 runs from 1.82 to 1.01 over 0.05 … 0.95.
+        let d = ResponseCurve::Gamma { gamma: 2.2 }.relative_difference(&ResponseCurve::Gamma { gamma: 2.4 });
+        let (hi, lo) = (0.05f64.powf(-0.2), 0.95f64.powf(-0.2));
+        assert!((d - (hi - lo) / (hi + lo)).abs() < 1e-12, "{d}");
     }
 
     #[test]
@@ -177,5 +263,7 @@ mod tests {
         assert!(ResponseCurve::Gamma { gamma: 0.0 }.validate().is_err());
         assert!(ResponseCurve::Table { linear: vec![0.0, 0.5, 0.4] }.validate().is_err());
         assert!(ResponseCurve::SCurve { gamma: 2.2, contrast: 1.0 }.validate().is_err());
+        assert!(ResponseCurve::Spline { coefficients: vec![0.0, 0.5, 0.4, 1.0] }.validate().is_err());
+        assert!(ResponseCurve::Spline { coefficients: vec![0.0, 0.5, 0.9, 0.95] }.validate().is_err());
     }
 }

@@ -124,18 +124,21 @@ pub fn fit(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation],
         anyhow::ensure!(obs.lamp.len() == grid.len(), "photograph {o}: lamp not sampled on the calibration grid");
         anyhow::ensure!(obs.exposure > 0.0 && obs.exposure.is_finite(), "photograph {o}: exposure must be positive, got {}", obs.exposure);
     }
-    let channel = |c: usize| {
-        let penalty = match &basis.penalty {
-            Some(l) => l[c].clone(),
-            None => second_difference(grid.len()) * &basis.matrices[c],
-        };
-        fit_channel(grid, reflectances, observations, &basis.matrices[c], &penalty, c, smoothness)
-    };
+    let channel = |c: usize| fit_channel(grid, reflectances, observations, &basis.matrices[c], &penalty(grid, basis, c), c, smoothness);
     Ok(SensitivityFit { channels: [channel(0)?, channel(1)?, channel(2)?] })
 }
 
-/// The rows (observation, patch) usable in channel `c`, and G restricted to them.
-fn design(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], c: usize) -> (Vec<(usize, usize)>, DMatrix<f64>, DVector<f64>) {
+/// The regularisation operator L of channel `c`: the basis's own penalty, else D₂ F.
+pub(super) fn penalty(grid: &Grid, basis: &Basis, c: usize) -> DMatrix<f64> {
+    match &basis.penalty {
+        Some(l) => l[c].clone(),
+        None => second_difference(grid.len()) * &basis.matrices[c],
+    }
+}
+
+/// The rows (observation, patch) usable in channel `c`, G restricted to them, and the
+/// measured values of those rows.
+pub(super) fn design(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], c: usize) -> (Vec<(usize, usize)>, DMatrix<f64>, DVector<f64>) {
     let rows: Vec<(usize, usize)> = observations
         .iter()
         .enumerate()

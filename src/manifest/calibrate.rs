@@ -20,6 +20,8 @@
 //!                                  #   camera raw files (.dng, .cr2, .nef, ...) are read as they are: response: {given: linear}
 //!   chart: ohta                    # or babelcolor, or {csv: my_chart.csv}: your chart's 24 measured spectra
 //!   response: {greys: {order: 5}}  # {given: srgb} / {bracket: {smoothness: 20}}
+//!                                  # or {joint: {intervals: 8}}: from every patch jointly with the sensitivities
+//!                                  #   (a monotone spline, shared by the channels; with `basis: auto` it uses the first candidate)
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
 //!                                  # a prior leaves out the photographed camera's near-twins: exclude_within: 0.05 (default),
 //!                                  # and files by name: exclude: [FILE] (a name not in the directory is an error)
@@ -34,7 +36,8 @@
 //! image limits ([`super::check::MAX_IMAGE_PIXELS`]); `white_level` is positive, noise ≥ 0,
 //! `lamps` and `bracket_ev` not empty. A solve grid `[first, last, step]` has
 //! `first < last`, `step > 0`, a whole number of steps and at most [`MAX_GRID_SAMPLES`]
-//! samples; every lamp covers it. `greys: {order}` is 1–5, a bracket's smoothness ≥ 0, a
+//! samples; every lamp covers it. `greys: {order}` is 1–5, `joint: {intervals}` 2–16, a
+//! bracket's smoothness ≥ 0, a
 //! basis fits the grid (`boxes` fewer than its samples, `gaussian` 2 up to its samples, a
 //! prior fewer components than training cameras), and the files and camera directories
 //! exist and read.
@@ -248,6 +251,12 @@ pub enum ResponseModeSpec {
         #[serde(default = "default_dm_smoothness")]
         smoothness: f64,
     },
+    /// From every patch, jointly with the sensitivities.
+    Joint {
+        /// Spline intervals (2–16).
+        #[serde(default = "default_intervals")]
+        intervals: usize,
+    },
 }
 
 /// The `calibrate:` section.
@@ -307,6 +316,9 @@ fn default_exposure() -> f64 {
 }
 fn default_order() -> usize {
     5
+}
+fn default_intervals() -> usize {
+    8
 }
 fn default_dm_smoothness() -> f64 {
     20.0
@@ -548,6 +560,15 @@ impl CalibrateSection {
             }
             ResponseModeSpec::Bracket { smoothness } => {
                 cx.non_negative("calibrate.response.bracket.smoothness", *smoothness);
+            }
+            ResponseModeSpec::Joint { intervals } => {
+                let allowed = crate::calibrate::joint_response::INTERVALS;
+                if !allowed.contains(intervals) {
+                    cx.error_path(
+                        "calibrate.response.joint.intervals",
+                        format!("calibrate.response: `joint: {{intervals: {intervals}}}` must be {} … {} (spline intervals over the code range)", allowed.start(), allowed.end()),
+                    );
+                }
             }
         }
         if let Some(crate::calibrate::sensitivity_fit::Smoothness::Fixed { tau }) = &self.smoothness {

@@ -374,6 +374,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
         ResponseModeSpec::Given(r) => ResponseMode::Given(r.curve()),
         ResponseModeSpec::Greys { order, per_channel } => ResponseMode::Greys { order: *order, per_channel: *per_channel },
         ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
+        ResponseModeSpec::Joint { intervals } => ResponseMode::Joint { intervals: *intervals },
     };
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
     let settings = Settings {
@@ -649,6 +650,12 @@ pub(crate) mod tests {
         let d = check_yaml(&format!("{bad}{}", photo("calibration.yaml", "A")));
         let at: Vec<(u64, &str)> = d.iter().map(|d| (d.line, d.message.as_str())).collect();
         assert!(at.len() == 2 && at[0].0 == 6 && at[0].1.contains("must be 1 … 5") && at[1].0 == 7 && at[1].1.contains("boxes: {n: 90}"), "{at:?}");
+        let joint = |r: &str| check_yaml(&format!("{}{}", base.replace("{given: srgb}", r), photo("calibration.yaml", "A")));
+        assert!(joint("{joint: {intervals: 8}}").is_empty() && joint("{joint: {}}").is_empty(), "{:#?}", joint("{joint: {}}"));
+        let d = joint("{joint: {intervals: 40}}");
+        assert!(d.len() == 1 && d[0].line == 6 && d[0].message.contains("`joint: {intervals: 40}` must be 2 … 16"), "{d:#?}");
+        let d = joint("{joint: {order: 5}}");
+        assert!(d.len() == 1 && d[0].line == 6 && d[0].message.contains("order"), "{d:#?}");
         let d = check_yaml(&(base.replace("basis: {boxes: {n: 9}}", "basis: {prior: {components: 2, cameras: ../data/cameras, exclude: [nikon.csv]}}\n  wavelengths: [400, 720, 0.001]") + &photo("calibration.yaml", "A")));
         let messages: Vec<&str> = d.iter().map(|d| d.message.as_str()).collect();
         assert!(messages.len() == 2 && messages[0].contains("`exclude` names \"nikon.csv\"") && messages[1].contains("more than 10000 samples"), "{messages:?}");
