@@ -429,6 +429,7 @@ pub(crate) mod tests {
     use std::collections::BTreeMap;
 
     use crate::calibrate::cameras::LeftOut;
+    use crate::calibrate::response::ResponseCurve;
 
     use crate::stage::{Artifact, StageContext};
 
@@ -599,6 +600,36 @@ pub(crate) mod tests {
         let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
         let g = &fit["calibration"]["photos"][0]["illumination"];
         assert!((g["across"].as_f64().unwrap() + 0.1).abs() < 0.01 && g["down"].as_f64().unwrap().abs() < 0.01, "{g}");
+    }
+
+    /// `response: {joint: {}}` on 8-bit photographs through an S-curve under A and D65:
+    /// `fit.json` records the spline and what the joint fit did, and the curve is the
+    /// S-curve to 1.25 % over the patches' codes (the measurement of
+    /// `calibrate::joint_response`).
+    #[test]
+    fn the_joint_response_is_fitted_and_recorded_end_to_end() {
+        let yaml = "version: 1\nspectra:\n  A: {cie: A}\n  D65: {cie: D65}\nphotograph:\n  camera: ../data/cameras/rawtoaces_nikon_d5100.csv\n  lamps: [A, D65]\n  \
+                    response: {s_curve: {gamma: 2.2, contrast: 0.4}}\n  format: png8\n  noise: {shot: 0.005, read: 0.0005}\n  seed: 5\ncalibrate:\n  photos: photograph\n  \
+                    response: {joint: {}}\n  basis: {boxes: {n: 9}}\n";
+        assert!(check_yaml(yaml).is_empty(), "{:#?}", check_yaml(yaml));
+        let builder = plan_yaml(yaml).unwrap();
+        let nodes = builder.nodes();
+        let shot = tempfile::tempdir().unwrap();
+        let mut ctx = StageContext::new(BTreeMap::new(), shot.path().to_path_buf(), crate::progress::Progress::hidden());
+        nodes[0].stage.run(&mut ctx).unwrap();
+        let files = std::fs::read_dir(shot.path()).unwrap().map(|e| e.unwrap()).map(|e| (e.file_name().into_string().unwrap(), e.path())).collect();
+        let out = tempfile::tempdir().unwrap();
+        let inputs = BTreeMap::from([("photograph".to_string(), Artifact { files, meta: Default::default() })]);
+        let mut ctx = StageContext::new(inputs, out.path().to_path_buf(), crate::progress::Progress::hidden());
+        nodes[1].stage.run(&mut ctx).unwrap();
+        let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
+        let report = &fit["calibration"]["joint_response"];
+        assert_eq!(report["intervals"], 8, "{report}");
+        let curve: ResponseCurve = serde_json::from_value(fit["calibration"]["response"][1].clone()).unwrap();
+        assert!(matches!(curve, ResponseCurve::Spline { .. }), "{curve:?}");
+        let lo = report["codes"][0].as_f64().unwrap().max(0.05);
+        let error = curve.relative_difference_over(&ResponseCurve::SCurve { gamma: 2.2, contrast: 0.4 }, lo, 0.95);
+        assert!(error < 0.0125, "joint curve off by {error} over codes {lo}–0.95");
     }
 
     /// The diagnostics of `yaml` loaded as a manifest in `experiments/`.
