@@ -22,7 +22,7 @@
 //! subject to  a_0 = 0, a_last = 1, a_{j+1} ≥ a_j, F b_c ≥ 0,
 //! ```
 //!
-//! plus the spline's third-difference penalty ([`SPLINE_SMOOTHNESS`]), with the sensitivity
+//! with μ_s from [`SPLINE_SMOOTHNESS`] (the spline's third differences), the sensitivity
 //! fit's own residual (in units of the clipping signal), basis, penalty and τ (μ_c = τ_c ·
 //! tr(AᵀA)/tr(LᵀL), [`super::sensitivity_fit`], τ as that fit chooses it on the patches
 //! linearised through the greys' curve), and the exposures as given (the model of the
@@ -47,16 +47,16 @@ use super::response::{ResponseCurve, spline_basis};
 use super::sensitivity_fit::{self, Observation, Smoothness};
 
 /// The fewest patch values with signal, per channel over all photographs, the joint fit
-/// takes: half a chart, twice the six greys, so the colour patches outweigh the greys' flat
-/// approximation the start rests on.
+/// takes: half a chart, twice the six greys, so that the colour patches, not the greys
+/// alone, shape the curve.
 pub const MIN_VALUES: usize = 12;
 /// The weight of the spline's third-difference penalty, relative to its data term. Below
 /// the darkest patch's code the curve is extrapolated, and the penalty decides how: at 10⁻⁴
 /// the sRGB curve came out 4–12 % off at code 0.05 on the photographs of the tests, at
-/// 10⁻² 1.6–4.8 %, for at most 0.1 % more error within the patches' codes.
+/// 10⁻² 1.6–4.8 %, for at most 0.16 % more error within the patches' codes.
 pub const SPLINE_SMOOTHNESS: f64 = 1e-2;
-/// The spline intervals allowed: 2 (5 coefficients) up to 16, beyond which the patches'
-/// codes no longer fill every interval.
+/// The spline intervals allowed: 2 (5 coefficients) up to 16 (19); 8 represent the sRGB
+/// and the S-curve to 0.1 %.
 pub const INTERVALS: std::ops::RangeInclusive<usize> = 2..=16;
 
 /// One photograph's patches as the joint fit sees them.
@@ -90,6 +90,9 @@ pub struct JointReport {
 
 const CHANNEL: [&str; 3] = ["red", "green", "blue"];
 
+/// One channel's rows (observation, patch), A = G F, LᵀL and the τ of the sensitivity fit.
+type ChannelDesign = (Vec<(usize, usize)>, DMatrix<f64>, DMatrix<f64>, f64);
+
 /// Fits the curve and the sensitivities to `photos`, with the sensitivity fit's `basis` and
 /// `smoothness` (τ as that fit chooses it through `start`, the greys' curve); returns the
 /// curve.
@@ -117,8 +120,7 @@ pub fn fit(grid: &Grid, reflectances: &[Vec<f64>], photos: &[PhotoCodes], basis:
         })
         .collect();
     let first = sensitivity_fit::fit(grid, reflectances, &observations, basis, smoothness)?;
-    // Per channel: the rows, A = G F, LᵀL and τ of the sensitivity fit.
-    let channels: Vec<(Vec<(usize, usize)>, DMatrix<f64>, DMatrix<f64>, f64)> = (0..3)
+    let channels: Vec<ChannelDesign> = (0..3)
         .map(|c| {
             let (rows, g, _) = sensitivity_fit::design(grid, reflectances, &observations, c);
             let l = sensitivity_fit::penalty(grid, basis, c);
@@ -250,8 +252,9 @@ mod tests {
     /// and three synthetic out-of-family cameras, through sRGB and a filmic S-curve. Over
     /// the codes the patches cover the joint curve is within 1.25 % on every one (measured
     /// ≤ 0.9 %); over 0.05–0.95 the S-curve within 2 % (measured ≤ 1.5 %) where the greys'
-    /// is off by more than 4 % (measured ≥ 4.7 %); and the recovered camera predicts the
-    /// chart under D65 better on average.
+    /// is off by more than 4 % (measured ≥ 4.7 %); the greys' curve is off by more than
+    /// 1.25 % over the patches' codes on average (measured 1.55 %); and the recovered camera
+    /// predicts the chart under D65 better on average (measured 0.35 % against 0.46 %).
     #[test]
     fn the_joint_response_beats_the_greys_on_every_camera_and_curve() {
         let mut cameras = vec![("D5100".to_string(), testdata::camera("rawtoaces_nikon_d5100.csv"))];
@@ -315,7 +318,7 @@ mod tests {
         let reflectances = testdata::chart(&grid);
         let usable: Vec<[bool; 3]> = (0..24).map(|p| [true, true, p < 10]).collect();
         let photo = PhotoCodes { lamp: testdata::lamp("D65", &grid), exposure: 1.0, codes: vec![[0.5; 3]; 24], usable };
-        let err = fit(&grid, &reflectances, &[photo.clone()], &basis, &Smoothness::None, &ResponseCurve::Srgb, 8).unwrap_err().to_string();
+        let err = fit(&grid, &reflectances, std::slice::from_ref(&photo), &basis, &Smoothness::None, &ResponseCurve::Srgb, 8).unwrap_err().to_string();
         assert!(err.contains("at least 12 patch values") && err.contains("blue channel has 10") && err.contains("expose"), "{err}");
         let err = fit(&grid, &reflectances, &[photo], &basis, &Smoothness::None, &ResponseCurve::Srgb, 40).unwrap_err().to_string();
         assert!(err.contains("2 … 16 intervals, got 40"), "{err}");
