@@ -210,10 +210,11 @@ pub fn prediction_errors(want: &[[f64; 3]], got: &[[f64; 3]]) -> (f64, f64) {
 }
 
 /// The default smoothness of each basis in the study: plain NNLS for the parametric bases
-/// (the notes' baseline), cross-validated Tikhonov for the fine one.
+/// (the notes' baseline), cross-validated Tikhonov for the fine one and for the prior's
+/// residual.
 pub fn default_smoothness(kind: &BasisKind) -> Smoothness {
     match kind {
-        BasisKind::Fine { .. } => Smoothness::CrossValidated,
+        BasisKind::Fine { .. } | BasisKind::PriorResidual { .. } => Smoothness::CrossValidated,
         _ => Smoothness::None,
     }
 }

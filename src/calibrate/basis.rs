@@ -3,7 +3,35 @@
 //! (every few nm, meant to be used with smoothness regularisation), and a prior learned from
 //! measured cameras (their mean and principal components per channel, after Jiang et al.
 //! 2013, WACV, "What is the space of spectral sensitivity functions for digital color
-//! cameras?").
+//! cameras?"), and that prior plus a smooth residual (issue 14, item 2).
+//!
+//! **The prior plus a smooth residual.** A camera the training set cannot represent pulls
+//! the prior's fit towards training shapes (the issue: 15.7/17.0/17.1 % on cameras outside
+//! `data/cameras/`). The expansion
+//!
+//! ```text
+//! r(λ) = b₀ m(λ) + Σ_j w_j p_j(λ) + Σ_i e_i h_i(λ)
+//! ```
+//!
+//! adds to the mean m and the principal components p_j the hat functions h_i of the fine
+//! basis, and penalises only the residual e:
+//!
+//! ```text
+//! ‖D₂ H e‖² + α ‖H e‖²,    α = (2π h / (λ₁ − λ₀))⁴,
+//! ```
+//!
+//! a Gaussian prior on the residual curve H e (Wahba's smoothness prior, as the fine basis
+//! has, plus an amplitude term). D₂ alone leaves straight lines free; a sinusoid of period P
+//! sampled every h has ‖D₂ r‖² ≈ (2πh/P)⁴ ‖r‖², so α charges every residual at least what a
+//! sinusoid of the grid's whole range costs: wiggles are held by the smoothness, offsets and
+//! slopes by the amplitude, none is free. The curve's prior covariance is then the PCA part
+//! (flat along the mean and the components, which the chart determines: the `prior` basis
+//! is fitted without a penalty too) plus (σ²/μ) H (Hᵀ(D₂ᵀD₂ + αI)H)⁻¹ Hᵀ for the residual.
+//! The residual's weight μ is chosen like the fine basis's, by cross-validation with the
+//! floor the noise sets ([`super::smoothness_floor`]; the floor bounds a curve's roughness,
+//! and the residual is a camera minus a smooth mean, so no rougher). As μ → ∞ the residual
+//! vanishes and the fit is the prior's; at the floor it can follow a camera outside the
+//! training set with a correction no rougher than a real camera.
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -36,6 +64,14 @@ pub enum BasisKind {
         /// Number of principal components beside the mean.
         components: usize,
     },
+    /// The prior's mean and `components` principal components plus a residual of hat
+    /// functions every `step_nm`, penalised by smoothness and amplitude (module header).
+    PriorResidual {
+        /// Number of principal components beside the mean.
+        components: usize,
+        /// Knot spacing of the residual (nm), as for [`BasisKind::Fine`].
+        step_nm: f64,
+    },
 }
 
 /// A basis sampled on a grid: one matrix F (n_λ × k) per channel, so that the curve on the
@@ -48,8 +84,9 @@ pub struct Basis {
     pub matrices: [DMatrix<f64>; 3],
     /// The regulariser L (‖L b‖² is penalised) per channel when the basis brings its own:
     /// for the prior, b_j / σ_j with σ_j the training cameras' spread along component j
-    /// (a Gaussian prior on the component weights; the mean's weight is free). `None`:
-    /// the fit uses smoothness, ‖D₂ F b‖².
+    /// (a Gaussian prior on the component weights; the mean's weight is free); for the
+    /// prior plus a residual, the residual's smoothness and amplitude only (module header).
+    /// `None`: the fit uses smoothness, ‖D₂ F b‖².
     pub penalty: Option<[DMatrix<f64>; 3]>,
 }
 
@@ -62,6 +99,10 @@ impl Basis {
         let one = |f: DMatrix<f64>| [f.clone(), f.clone(), f];
         if let BasisKind::Prior { components } = *kind {
             let (matrices, penalty) = prior(grid, training, components)?;
+            return Ok(Basis { kind: kind.clone(), matrices, penalty: Some(penalty) });
+        }
+        if let BasisKind::PriorResidual { components, step_nm } = *kind {
+            let (matrices, penalty) = prior_residual(grid, training, components, step_nm)?;
             return Ok(Basis { kind: kind.clone(), matrices, penalty: Some(penalty) });
         }
         let matrices = match *kind {
@@ -91,21 +132,8 @@ impl Basis {
                     (-0.5 * ((l[i] - centre) / spacing).powi(2)).exp()
                 }))
             }
-            BasisKind::Fine { step_nm } => {
-                let ratio = step_nm / grid.step();
-                anyhow::ensure!(
-                    ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9 && ((l1 - l0) / step_nm).fract().abs() < 1e-9,
-                    "`fine: {{step_nm: {step_nm}}}` must be a multiple of the grid step {} nm that divides the range {l0}–{l1} nm",
-                    grid.step()
-                );
-                let knots = ((l1 - l0) / step_nm).round() as usize + 1;
-                // Hat function of knot j: 1 at its knot, falling linearly to 0 at its neighbours.
-                one(DMatrix::from_fn(grid.len(), knots, |i, j| {
-                    let t = (l[i] - (l0 + j as f64 * step_nm)).abs() / step_nm;
-                    (1.0 - t).max(0.0)
-                }))
-            }
-            BasisKind::Prior { .. } => unreachable!("returned above"),
+            BasisKind::Fine { step_nm } => one(hats(grid, step_nm, "fine")?),
+            BasisKind::Prior { .. } | BasisKind::PriorResidual { .. } => unreachable!("returned above"),
         };
         Ok(Basis { kind: kind.clone(), matrices, penalty: None })
     }
@@ -117,8 +145,58 @@ impl Basis {
 
     /// Whether `Basis::new` needs training cameras for this kind.
     pub fn needs_training(kind: &BasisKind) -> bool {
-        matches!(kind, BasisKind::Prior { .. })
+        matches!(kind, BasisKind::Prior { .. } | BasisKind::PriorResidual { .. })
     }
+}
+
+/// The hat functions every `step_nm` on `grid` (n_λ × knots); `what` names the basis in the
+/// error when the step does not fit the grid.
+fn hats(grid: &Grid, step_nm: f64, what: &str) -> anyhow::Result<DMatrix<f64>> {
+    let l = grid.wavelengths();
+    let (l0, l1) = grid.range();
+    let ratio = step_nm / grid.step();
+    anyhow::ensure!(
+        ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-9 && ((l1 - l0) / step_nm).fract().abs() < 1e-9,
+        "`{what}: {{step_nm: {step_nm}}}` must be a multiple of the grid step {} nm that divides the range {l0}–{l1} nm",
+        grid.step()
+    );
+    let knots = ((l1 - l0) / step_nm).round() as usize + 1;
+    // Hat function of knot j: 1 at its knot, falling linearly to 0 at its neighbours.
+    Ok(DMatrix::from_fn(grid.len(), knots, |i, j| {
+        let t = (l[i] - (l0 + j as f64 * step_nm)).abs() / step_nm;
+        (1.0 - t).max(0.0)
+    }))
+}
+
+/// The second-difference operator D₂ ((n−2) × n).
+pub fn second_difference(n: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(n - 2, n, |i, j| match j as isize - i as isize {
+        0 | 2 => 1.0,
+        1 => -2.0,
+        _ => 0.0,
+    })
+}
+
+/// The prior's columns followed by the residual's hat functions, per channel, and the
+/// penalty [0 | D₂ H ; 0 | √α H] (module header): the mean and components free, the
+/// residual held by smoothness and amplitude.
+fn prior_residual(grid: &Grid, training: &[Sensitivities], components: usize, step_nm: f64) -> anyhow::Result<Prior> {
+    let (means, _) = prior(grid, training, components)?;
+    let h = hats(grid, step_nm, "prior_residual")?;
+    let (l0, l1) = grid.range();
+    let alpha = (std::f64::consts::TAU * grid.step() / (l1 - l0)).powi(4);
+    let (n, k, m) = (grid.len(), components + 1, h.ncols());
+    let d2h = second_difference(n) * &h;
+    let mut penalty = DMatrix::zeros(n - 2 + n, k + m);
+    penalty.view_mut((0, k), (n - 2, m)).copy_from(&d2h);
+    penalty.view_mut((n - 2, k), (n, m)).copy_from(&(&h * alpha.sqrt()));
+    let channel = |f: &DMatrix<f64>| {
+        let mut full = DMatrix::zeros(n, k + m);
+        full.view_mut((0, 0), (n, k)).copy_from(f);
+        full.view_mut((0, k), (n, m)).copy_from(&h);
+        full
+    };
+    Ok((means.each_ref().map(channel), [penalty.clone(), penalty.clone(), penalty]))
 }
 
 /// Mean and principal components of the training cameras, per channel, as columns
@@ -166,6 +244,9 @@ fn prior(grid: &Grid, training: &[Sensitivities], components: usize) -> anyhow::
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calibrate::accuracy::{scaled_onto, scaled_rel_error};
+    use crate::calibrate::sensitivity_fit::{SensitivityFit, Smoothness, fit};
+    use crate::calibrate::{synthetic_cameras, testdata};
 
     fn grid() -> Grid {
         Grid::new(400.0, 720.0, 5.0).unwrap()
@@ -199,6 +280,58 @@ mod tests {
         assert!(Basis::new(&BasisKind::Fine { step_nm: 7.0 }, &g, &[]).is_err());
     }
 
+    /// The fits of `truth` (curves on `g`) from chart values under A and D65 (0.5 % noise,
+    /// known; seed 5) with the prior (mean + 2, no penalty) and with the prior plus a 10 nm
+    /// residual at `smoothness`.
+    fn prior_and_residual_fits(g: &Grid, truth: &[Vec<f64>; 3], smoothness: &Smoothness) -> (SensitivityFit, SensitivityFit) {
+        let training = testdata::measured();
+        let obs = testdata::chart_values(g, truth, 0.005, 5);
+        let chart = testdata::chart(g);
+        let fit_with = |kind: BasisKind, s: &Smoothness| fit(g, &chart, &obs, &Basis::new(&kind, g, &training).unwrap(), s).unwrap();
+        (fit_with(BasisKind::Prior { components: 2 }, &Smoothness::None), fit_with(BasisKind::PriorResidual { components: 2, step_nm: 10.0 }, smoothness))
+    }
+
+    /// A residual weight far above any cross-validation would choose pins the residual to
+    /// zero: the curves are the prior's to 0.1 %.
+    #[test]
+    fn prior_residual_reduces_to_the_prior_when_the_residual_weight_is_huge() {
+        let g = Grid::new(400.0, 720.0, 10.0).unwrap();
+        let cam = &synthetic_cameras::cameras()[1].1;
+        let truth: [Vec<f64>; 3] = std::array::from_fn(|c| g.sample(&cam.channels[c]));
+        let (prior, residual) = prior_and_residual_fits(&g, &truth, &Smoothness::Fixed { tau: 1e10 });
+        for c in 0..3 {
+            let e = scaled_rel_error(&residual.channels[c].curve, &prior.channels[c].curve);
+            assert!(e < 1e-3, "channel {c}: {e}");
+        }
+    }
+
+    /// The synthetic out-of-family cameras (`synthetic_cameras`, the prior trained on every
+    /// measured camera) from chart values under A and D65 at 0.5 % noise: the prior's
+    /// curves follow training shapes (mean curve error over cameras and channels 0.XXX),
+    /// the residual corrects them (0.XXX); the 95 % band of the residual's fit covers the
+    /// truth at ≥ 90 % of wavelengths on average (measured 0.XXX).
+    #[test]
+    fn prior_residual_recovers_out_of_family_cameras_better_than_the_prior() {
+        let g = Grid::new(400.0, 720.0, 10.0).unwrap();
+        let (mut prior_error, mut residual_error, mut coverage, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for (name, cam) in synthetic_cameras::cameras() {
+            let truth: [Vec<f64>; 3] = std::array::from_fn(|c| g.sample(&cam.channels[c]));
+            let (prior, residual) = prior_and_residual_fits(&g, &truth, &Smoothness::CrossValidated);
+            for c in 0..3 {
+                let (p, r) = (scaled_rel_error(&prior.channels[c].curve, &truth[c]), scaled_rel_error(&residual.channels[c].curve, &truth[c]));
+                let cover = residual.channels[c].band.coverage(&scaled_onto(&truth[c], &residual.channels[c].curve));
+                eprintln!("{name} channel {c}: prior {p:.4}, prior + residual {r:.4} (τ {:e}), coverage {cover:.3}", residual.channels[c].tau);
+                prior_error += p;
+                residual_error += r;
+                coverage += cover;
+                n += 1.0;
+            }
+        }
+        let (prior_error, residual_error, coverage) = (prior_error / n, residual_error / n, coverage / n);
+        eprintln!("mean: prior {prior_error:.4}, prior + residual {residual_error:.4}, coverage {coverage:.3}");
+        assert!(residual_error < prior_error && coverage >= 0.9, "prior {prior_error}, prior + residual {residual_error}, coverage {coverage}");
+    }
+
     #[test]
     fn bad_sizes_are_errors() {
         let g = grid();
@@ -206,5 +339,8 @@ mod tests {
         assert!(Basis::new(&BasisKind::Gaussian { n: 1 }, &g, &[]).is_err());
         let err = Basis::new(&BasisKind::Prior { components: 2 }, &g, &[]).unwrap_err().to_string();
         assert!(err.contains("training cameras"), "{err}");
+        let cameras = testdata::measured();
+        let err = Basis::new(&BasisKind::PriorResidual { components: 2, step_nm: 7.0 }, &g, &cameras).unwrap_err().to_string();
+        assert!(err.contains("`prior_residual: {step_nm: 7}` must be a multiple of the grid step"), "{err}");
     }
 }

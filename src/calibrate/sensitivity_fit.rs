@@ -23,7 +23,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::band::Band;
-use super::basis::Basis;
+use super::basis::{Basis, second_difference};
 use super::grid::Grid;
 
 /// The light the chart was photographed under, and the patch values measured.
@@ -148,15 +148,6 @@ fn design(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], 
     });
     let rho = DVector::from_fn(rows.len(), |r, _| observations[rows[r].0].rgb[rows[r].1][c]);
     (rows, g, rho)
-}
-
-/// The second-difference operator D₂ ((n−2) × n).
-fn second_difference(n: usize) -> DMatrix<f64> {
-    DMatrix::from_fn(n - 2, n, |i, j| match j as isize - i as isize {
-        0 | 2 => 1.0,
-        1 => -2.0,
-        _ => 0.0,
-    })
 }
 
 const CHANNEL: [&str; 3] = ["red", "green", "blue"];

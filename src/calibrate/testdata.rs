@@ -7,7 +7,7 @@ use super::basis::BasisKind;
 use super::calibration::{Calibration, ResponseMode, Settings, calibrate_images};
 use super::grid::Grid;
 use super::response::ResponseCurve;
-use super::sensitivity_fit::Smoothness;
+use super::sensitivity_fit::{Observation, Smoothness, predict};
 use crate::spectrum::{ChartSet, Sensitivities, Spectrum, cie};
 
 /// The 24 Ohta ColorChecker reflectances on `grid`.
@@ -50,4 +50,24 @@ pub fn photographed(truth: &Sensitivities, training: &[Sensitivities], seed: u64
         illumination: Default::default(),
     };
     calibrate_images(&inputs, images, &settings).unwrap()
+}
+
+/// Chart values of `truth` (curves on `grid`) under A and D65, exposure 1, with Gaussian
+/// noise of σ `noise` × each photograph's largest value (fixed `seed`), the noise known to
+/// the fit when it is not zero.
+pub fn chart_values(grid: &Grid, truth: &[Vec<f64>; 3], noise: f64, seed: u64) -> Vec<Observation> {
+    use rand::SeedableRng;
+    let reflectances = chart(grid);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    ["A", "D65"]
+        .iter()
+        .map(|name| {
+            let lamp = lamp(name, grid);
+            let clean = predict(grid, truth, &lamp, &reflectances);
+            let top = clean.iter().flatten().copied().fold(0.0, f64::max);
+            let rgb = clean.iter().map(|v| v.map(|x| x + noise * top * super::synth::normal(&mut rng))).collect();
+            let known = (noise > 0.0).then(|| vec![[noise * top; 3]; reflectances.len()]);
+            Observation { lamp, exposure: 1.0, valid: vec![[true; 3]; reflectances.len()], rgb, noise: known }
+        })
+        .collect()
 }

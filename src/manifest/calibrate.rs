@@ -21,6 +21,9 @@
 //!   chart: ohta                    # or babelcolor, or {csv: my_chart.csv}: your chart's 24 measured spectra
 //!   response: {greys: {order: 5}}  # {given: srgb} / {bracket: {smoothness: 20}}
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
+//!                                  # / {prior_residual: {components: 2, step_nm: 10, cameras: ../data/cameras}}: the prior
+//!                                  #   plus a smooth residual every step_nm (cross-validated weight, smoothness default
+//!                                  #   cross_validated), for cameras unlike the training set / auto: chosen by the data
 //!                                  # a prior leaves out the photographed camera's near-twins: exclude_within: 0.05 (default),
 //!                                  # and files by name: exclude: [FILE] (a name not in the directory is an error)
 //!   smoothness: none               # cross_validated / {fixed: {tau: 1e-4}}
@@ -36,7 +39,8 @@
 //! `first < last`, `step > 0`, a whole number of steps and at most [`MAX_GRID_SAMPLES`]
 //! samples; every lamp covers it. `greys: {order}` is 1–5, a bracket's smoothness ≥ 0, a
 //! basis fits the grid (`boxes` fewer than its samples, `gaussian` 2 up to its samples, a
-//! prior fewer components than training cameras), and the files and camera directories
+//! prior fewer components than training cameras, a `fine` or `prior_residual` step a
+//! multiple of the grid step that divides its range), and the files and camera directories
 //! exist and read.
 
 use serde::{Deserialize, Serialize};
@@ -210,9 +214,27 @@ pub enum BasisSpec {
         #[serde(default = "default_twin_distance")]
         exclude_within: f64,
     },
+    /// The prior plus a smooth residual every `step_nm` (`calibrate::basis`): a camera the
+    /// training set cannot represent gets a smooth correction instead of training shapes.
+    PriorResidual {
+        /// Components beside the mean.
+        components: usize,
+        /// Knot spacing of the residual (nm).
+        step_nm: f64,
+        /// A directory of camera CSVs (relative to the manifest).
+        cameras: Spanned<String>,
+        /// File names in it to leave out by hand.
+        #[serde(default)]
+        exclude: Vec<Spanned<String>>,
+        /// Leave out every camera within this distance of the photographed camera, as for
+        /// the prior.
+        #[serde(default = "default_twin_distance")]
+        exclude_within: f64,
+    },
     /// The basis chosen by the data (`calibrate::model_selection`): nine boxes, eight
     /// Gaussians, fine 10 nm with cross-validated smoothness and, with `cameras`, the prior
-    /// with 2 and 5 components, each fitted and scored by held-out prediction.
+    /// with 2 and 5 components and the prior (2) plus a 10 nm residual, each fitted and
+    /// scored by held-out prediction.
     Auto {
         /// A directory of camera CSVs for the prior candidates (none: no prior candidates).
         #[serde(default)]
@@ -394,6 +416,7 @@ impl BasisSpec {
             BasisSpec::Gaussian { n } => Some(BasisKind::Gaussian { n: *n }),
             BasisSpec::Fine { step_nm } => Some(BasisKind::Fine { step_nm: *step_nm }),
             BasisSpec::Prior { components, .. } => Some(BasisKind::Prior { components: *components }),
+            BasisSpec::PriorResidual { components, step_nm, .. } => Some(BasisKind::PriorResidual { components: *components, step_nm: *step_nm }),
             BasisSpec::Auto { .. } => None,
         }
     }
@@ -414,7 +437,9 @@ impl BasisSpec {
     /// there is an error at the name, with the closest file name.
     pub fn training(&self, reads: &mut Reads, truth: Option<(&Sensitivities, &Grid)>) -> Result<Training, (Option<Location>, String)> {
         let (cameras, exclude, exclude_within) = match self {
-            BasisSpec::Prior { cameras, exclude, exclude_within, .. } | BasisSpec::Auto { cameras: Some(cameras), exclude, exclude_within } => (cameras, exclude, *exclude_within),
+            BasisSpec::Prior { cameras, exclude, exclude_within, .. }
+            | BasisSpec::PriorResidual { cameras, exclude, exclude_within, .. }
+            | BasisSpec::Auto { cameras: Some(cameras), exclude, exclude_within } => (cameras, exclude, *exclude_within),
             _ => return Ok(Training::default()),
         };
         let files = reads.camera_files(&cameras.value).map_err(|e| (Some(cameras.referenced), e))?;

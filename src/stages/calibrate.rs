@@ -316,7 +316,7 @@ fn html(cal: &Calibration, reference: Option<[f64; 3]>, prior_left_out: &[LeftOu
 fn outside_sentence(cal: &Calibration) -> Option<String> {
     let m = cal.misfit.filter(|m| m.outside)?;
     let what = match cal.basis {
-        BasisKind::Prior { .. } => "the camera is outside the prior".to_string(),
+        BasisKind::Prior { .. } | BasisKind::PriorResidual { .. } => "the camera is outside the prior".to_string(),
         _ => format!("the camera is outside what the {} basis can represent", crate::calibrate::model_selection::label(&cal.basis, &Smoothness::None)),
     };
     Some(format!(
