@@ -6,7 +6,8 @@ description: >
   recovered in turn from simulated chart values (exact spectral integration, Gaussian noise
   with σ a fraction of the largest patch value), left out of the PCA prior it is tested
   against, for 9 boxes (the notes' baseline), 8 Gaussians, a fine 10 nm basis with
-  cross-validated smoothness, and the prior (mean + 2 components), from one photo under A
+  cross-validated smoothness, the prior (mean + 2 components) and the prior plus a smooth
+  10 nm residual of cross-validated weight, from one photo under A
   or one under A plus one under D65. Errors: curve relative RMSE per channel (after a
   per-channel scale), mean relative RGB error and ΔE00 (after fitted camera-to-XYZ
   matrices) of the chart under D65. Physics notes §5.3.
@@ -17,7 +18,7 @@ calibration_accuracy:
   cameras: ../data/cameras
   chart: ohta
   noise: [0, 0.005, 0.02]
-  bases: [{boxes: {n: 9}}, {gaussian: {n: 8}}, {fine: {step_nm: 10}}, {prior: {components: 2}}]
+  bases: [{boxes: {n: 9}}, {gaussian: {n: 8}}, {fine: {step_nm: 10}}, {prior: {components: 2}}, {prior_residual: {components: 2, step_nm: 10}}]
   lamp_sets: [[A], [A, D65]]
   evaluate: D65
   wavelengths: [400, 720, 10]

@@ -307,13 +307,15 @@ mod tests {
 
     /// The synthetic out-of-family cameras (`synthetic_cameras`, the prior trained on every
     /// measured camera) from chart values under A and D65 at 0.5 % noise: the prior's
-    /// curves follow training shapes (mean curve error over cameras and channels 0.XXX),
-    /// the residual corrects them (0.XXX); the 95 % band of the residual's fit covers the
-    /// truth at ≥ 90 % of wavelengths on average (measured 0.XXX).
+    /// curves follow training shapes (mean curve error over cameras and channels 0.383),
+    /// the residual corrects them (0.148; the test asks ≤ 0.20 and under half the prior's);
+    /// the 95 % band of the residual's fit covers the truth at ≥ 90 % of wavelengths on
+    /// average (measured 1.000) while staying informative: its mean half-width is under a
+    /// quarter of the curve's peak (measured 0.226: wide, as a 15 % curve error needs).
     #[test]
     fn prior_residual_recovers_out_of_family_cameras_better_than_the_prior() {
         let g = Grid::new(400.0, 720.0, 10.0).unwrap();
-        let (mut prior_error, mut residual_error, mut coverage, mut n) = (0.0, 0.0, 0.0, 0.0);
+        let (mut prior_error, mut residual_error, mut coverage, mut width, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for (name, cam) in synthetic_cameras::cameras() {
             let truth: [Vec<f64>; 3] = std::array::from_fn(|c| g.sample(&cam.channels[c]));
             let (prior, residual) = prior_and_residual_fits(&g, &truth, &Smoothness::CrossValidated);
@@ -321,15 +323,21 @@ mod tests {
                 let (p, r) = (scaled_rel_error(&prior.channels[c].curve, &truth[c]), scaled_rel_error(&residual.channels[c].curve, &truth[c]));
                 let cover = residual.channels[c].band.coverage(&scaled_onto(&truth[c], &residual.channels[c].curve));
                 eprintln!("{name} channel {c}: prior {p:.4}, prior + residual {r:.4} (τ {:e}), coverage {cover:.3}", residual.channels[c].tau);
+                let ch = &residual.channels[c];
+                let peak = ch.curve.iter().copied().fold(0.0, f64::max);
                 prior_error += p;
                 residual_error += r;
                 coverage += cover;
+                width += ch.band.upper.iter().zip(&ch.band.lower).map(|(u, l)| 0.5 * (u - l)).sum::<f64>() / ch.curve.len() as f64 / peak;
                 n += 1.0;
             }
         }
-        let (prior_error, residual_error, coverage) = (prior_error / n, residual_error / n, coverage / n);
-        eprintln!("mean: prior {prior_error:.4}, prior + residual {residual_error:.4}, coverage {coverage:.3}");
-        assert!(residual_error < prior_error && coverage >= 0.9, "prior {prior_error}, prior + residual {residual_error}, coverage {coverage}");
+        let (prior_error, residual_error, coverage, width) = (prior_error / n, residual_error / n, coverage / n, width / n);
+        eprintln!("mean: prior {prior_error:.4}, prior + residual {residual_error:.4}, coverage {coverage:.3}, band half-width {width:.3} of the peak");
+        assert!(
+            residual_error <= 0.20 && residual_error < 0.5 * prior_error && coverage >= 0.9 && width < 0.25,
+            "prior {prior_error}, prior + residual {residual_error}, coverage {coverage}, half-width {width}"
+        );
     }
 
     #[test]

@@ -395,6 +395,10 @@ mod tests {
                 sel.scores[sel.chosen].label,
                 sel.why
             );
+            // The Gaussian camera is the tie the rule settles: fine + CV scores lower.
+            if cand.basis == (BasisKind::Gaussian { n: 8 }) {
+                assert!(sel.why.contains("simplest candidate"), "{}", sel.why);
+            }
         }
     }
 

@@ -102,7 +102,9 @@ impl Stage for Calibrate {
         // no table of headers only when no patch value was left out.
         // 5: `basis: auto` and its table of candidates.
         // 6: the 95 % band (curve plot, `fit.json`), the misfit test and its flag.
-        6
+        // 7: `auto` has the prior plus a residual among its candidates and settles ties by
+        // the one-standard-error rule (its table shows the errors and complexities).
+        7
     }
 
     fn params(&self) -> serde_json::Value {
@@ -332,12 +334,21 @@ fn outside_sentence(cal: &Calibration) -> Option<String> {
 fn selection_html(sel: &Selection) -> String {
     let percent = |v: Option<f64>| v.map_or("–".into(), |v| format!("{:.2}", 100.0 * v));
     let mut h = format!(
-        "<table class=\"calibration-selection\">\n<caption>Basis chosen by the data: {}</caption>\n<tr><th>candidate</th><th>left-out patches %</th><th>left-out lamp %</th><th>score %</th><th></th></tr>\n",
+        "<table class=\"calibration-selection\">\n<caption>Basis chosen by the data: {}</caption>\n<tr><th>candidate</th><th>left-out patches %</th><th>left-out lamp %</th><th>score %</th><th>± standard error of the difference from the best %</th><th>effective parameters</th><th></th></tr>\n",
         sel.why
     );
     for (i, s) in sel.scores.iter().enumerate() {
         let note = if i == sel.chosen { "chosen".to_string() } else { s.failure.clone().unwrap_or_default() };
-        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{note}</td></tr>", s.label, percent(s.patches), percent(s.lamps), percent(s.score.is_finite().then_some(s.score)));
+        let effective = s.effective_parameters.map_or("–".into(), |e| format!("{e:.1}"));
+        let se = percent(s.standard_error.is_finite().then_some(s.standard_error));
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{se}</td><td>{effective}</td><td>{note}</td></tr>",
+            s.label,
+            percent(s.patches),
+            percent(s.lamps),
+            percent(s.score.is_finite().then_some(s.score))
+        );
     }
     h.push_str("</table>\n");
     h
@@ -470,7 +481,7 @@ pub(crate) mod tests {
         let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
         let selection = &fit["calibration"]["selection"];
         let scores = selection["scores"].as_array().unwrap();
-        assert_eq!(scores.len(), 5, "{selection}");
+        assert_eq!(scores.len(), 6, "{selection}");
         assert!(scores.iter().all(|s| s["lamps"].as_f64().is_some_and(|l| l > 0.0)), "{selection}");
         let chosen = &scores[selection["chosen"].as_u64().unwrap() as usize];
         assert_eq!(fit["basis"], chosen["candidate"]["basis"]);
@@ -542,6 +553,18 @@ pub(crate) mod tests {
         let d = check_yaml(yaml);
         assert_eq!(d.len(), 1, "{d:#?}");
         assert!(d[0].message.contains("did you mean \"rawtoaces_nikon_d5100.csv\"") && d[0].line == 6, "{d:#?}");
+    }
+
+    /// `prior_residual` is strict and checked where written: a step that does not fit the
+    /// grid, and an unknown key.
+    #[test]
+    fn a_prior_residual_that_does_not_fit_is_refused_where_written() {
+        let yaml = |basis: &str| format!("version: 1\nspectra:\n  A: {{cie: A}}\ncalibrate:\n  response: {{given: srgb}}\n  basis: {basis}\n  photos: {{files: [{{file: calibration.yaml, lamp: A, corners: [[0, 0], [10, 0], [10, 10], [0, 10]]}}]}}\n");
+        assert!(check_yaml(&yaml("{prior_residual: {components: 2, step_nm: 20, cameras: ../data/cameras}}")).is_empty());
+        let d = check_yaml(&yaml("{prior_residual: {components: 2, step_nm: 7, cameras: ../data/cameras}}"));
+        assert!(d.len() == 1 && d[0].message.contains("`prior_residual: {step_nm: 7}` must be a multiple of the grid step"), "{d:#?}");
+        let d = check_yaml(&yaml("{prior_residual: {components: 2, step: 10, cameras: ../data/cameras}}"));
+        assert!(d.len() == 1 && d[0].line == 6 && d[0].message.contains("step"), "{d:#?}");
     }
 
     /// The user's own chart, `chart: {csv: FILE}`, photographed and calibrated with; a bad

@@ -371,7 +371,7 @@ mod tests {
         let builder = plan_yaml(&yaml).unwrap();
         let node = builder.nodes().iter().find(|n| n.stage.kind() == "calibration_accuracy").unwrap();
         let mut params: AccuracyParams = serde_json::from_value(node.stage.params()).unwrap();
-        assert_eq!((params.cameras.len(), params.noise.len(), params.bases.len(), params.lamp_sets.len()), (40, 3, 4, 2));
+        assert_eq!((params.cameras.len(), params.noise.len(), params.bases.len(), params.lamp_sets.len()), (40, 3, 5, 2));
         // Run a small version: three cameras of three makers (so each family leaves two
         // cameras for the prior), two bases, one noise level.
         let keep = ["rawtoaces_canon_eos_5d.csv", "rawtoaces_nikon_d70.csv", "rawtoaces_sony_ilce_9.csv"];
@@ -397,6 +397,50 @@ mod tests {
         assert_eq!(html.matches("95 % band coverage").count(), 3, "{html}");
         assert!(rows.iter().all(|r| r.band_coverage > 0.0 && r.band_coverage <= 100.0 && r.flagged != "–"), "{rows:?}");
         assert!(photographed.out_of_family.iter().all(|t| t.errors.outside.is_some()));
+    }
+
+    /// The measurement of issue 14, item 2 (about five minutes on two cores in the test
+    /// profile, so not in the suite: `cargo test --lib -- --ignored prior_residual`): the
+    /// experiment's photographed evaluations (family left out over the 40 cameras of
+    /// `data/cameras/`, and the six synthetic out-of-family cameras; 8-bit sRGB, 0.5 %
+    /// noise, A + D65, errors under D65) for the prior, the prior plus a 10 nm residual and
+    /// the other bases. The tables are printed. Measured (mean curve error R/G/B, prediction,
+    /// band coverage): family left out, prior 19.3/11.2/8.6 %, 1.58 %, 20 %; prior +
+    /// residual 5.6/2.7/5.8 %, 0.15 %, 84 %. Out of family, prior 42.4/35.5/37.4 %, 10.6 %,
+    /// 45 %; prior + residual 19.6/16.8/25.8 %, 0.42 %, 87 %. The residual must keep beating
+    /// the prior on both sets, with prediction ≤ 1.5 % and coverage ≥ 80 % (the 90 % target
+    /// is missed: the band is too narrow on these photographs).
+    #[test]
+    #[ignore = "a five-minute measurement; run with --ignored"]
+    fn prior_residual_on_both_photographed_evaluations() {
+        let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration_accuracy.yaml")).unwrap();
+        let builder = plan_yaml(&yaml).unwrap();
+        let node = builder.nodes().iter().find(|n| n.stage.kind() == "calibration_accuracy").unwrap();
+        let mut params: AccuracyParams = serde_json::from_value(node.stage.params()).unwrap();
+        params.bases = vec![
+            BasisKind::Gaussian { n: 8 },
+            BasisKind::Fine { step_nm: 10.0 },
+            BasisKind::Prior { components: 2 },
+            BasisKind::Prior { components: 5 },
+            BasisKind::PriorResidual { components: 2, step_nm: 10.0 },
+        ];
+        let ph = params.photographed.clone().unwrap();
+        let study = CalibrationAccuracy { params };
+        let photographed = study.photographed(&ph, &Progress::hidden()).unwrap();
+        let (family, synthetic) = (summarise(&photographed.family_left_out), summarise(&photographed.out_of_family));
+        for (what, rows) in [("family left out", &family), ("out of family", &synthetic)] {
+            for r in rows.iter() {
+                eprintln!(
+                    "{what}: {}: curves {:.1}/{:.1}/{:.1} %, prediction {:.2} %, ΔE00 {:.2}, meeting {}, band coverage {:.1} %, flagged {}",
+                    r.basis, r.curve_r, r.curve_g, r.curve_b, r.prediction, r.delta_e00, r.meeting_targets, r.band_coverage, r.flagged
+                );
+            }
+        }
+        let mean = |r: &SummaryRow| (r.curve_r + r.curve_g + r.curve_b) / 3.0;
+        for rows in [&family, &synthetic] {
+            let (prior, residual) = (&rows[2], &rows[4]);
+            assert!(mean(residual) < mean(prior) && residual.prediction <= 1.5 && residual.band_coverage >= 80.0, "{prior:?} {residual:?}");
+        }
     }
 
     #[test]
