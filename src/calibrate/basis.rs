@@ -319,11 +319,10 @@ mod tests {
         for (name, cam) in synthetic_cameras::cameras() {
             let truth: [Vec<f64>; 3] = std::array::from_fn(|c| g.sample(&cam.channels[c]));
             let (prior, residual) = prior_and_residual_fits(&g, &truth, &Smoothness::CrossValidated);
-            for c in 0..3 {
-                let (p, r) = (scaled_rel_error(&prior.channels[c].curve, &truth[c]), scaled_rel_error(&residual.channels[c].curve, &truth[c]));
-                let cover = residual.channels[c].band.coverage(&scaled_onto(&truth[c], &residual.channels[c].curve));
-                eprintln!("{name} channel {c}: prior {p:.4}, prior + residual {r:.4} (τ {:e}), coverage {cover:.3}", residual.channels[c].tau);
-                let ch = &residual.channels[c];
+            for (c, ((t, ch), pr)) in truth.iter().zip(&residual.channels).zip(&prior.channels).enumerate() {
+                let (p, r) = (scaled_rel_error(&pr.curve, t), scaled_rel_error(&ch.curve, t));
+                let cover = ch.band.coverage(&scaled_onto(t, &ch.curve));
+                eprintln!("{name} channel {c}: prior {p:.4}, prior + residual {r:.4} (τ {:e}), coverage {cover:.3}", ch.tau);
                 let peak = ch.curve.iter().copied().fold(0.0, f64::max);
                 prior_error += p;
                 residual_error += r;
