@@ -399,7 +399,7 @@ mod tests {
         assert!(photographed.out_of_family.iter().all(|t| t.errors.outside.is_some()));
     }
 
-    /// The measurement of issue 14, item 2 (about five minutes on two cores in the test
+    /// The measurement of issue 14, item 2 (about 90 s on two cores in the test
     /// profile, so not in the suite: `cargo test --lib -- --ignored prior_residual`): the
     /// experiment's photographed evaluations (family left out over the 40 cameras of
     /// `data/cameras/`, and the six synthetic out-of-family cameras; 8-bit sRGB, 0.5 %
@@ -411,7 +411,7 @@ mod tests {
     /// the prior on both sets, with prediction ≤ 1.5 % and coverage ≥ 80 % (the 90 % target
     /// is missed: the band is too narrow on these photographs).
     #[test]
-    #[ignore = "a five-minute measurement; run with --ignored"]
+    #[ignore = "a 90-second measurement; run with --ignored"]
     fn prior_residual_on_both_photographed_evaluations() {
         let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration_accuracy.yaml")).unwrap();
         let builder = plan_yaml(&yaml).unwrap();
