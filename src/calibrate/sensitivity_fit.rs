@@ -328,8 +328,8 @@ mod tests {
             });
             let obs = [observe(&g, &truth, a.clone(), &chart), observe(&g, &truth, d65.clone(), &chart)];
             let fit = fit(&g, &chart, &obs, &basis, &Smoothness::None).unwrap();
-            for c in 0..3 {
-                let e = rel_err(&fit.channels[c].curve, &truth[c]);
+            for (c, (channel, truth)) in fit.channels.iter().zip(&truth).enumerate() {
+                let e = rel_err(&channel.curve, truth);
                 assert!(e < 1e-3, "{kind:?} channel {c}: relative error {e}");
             }
         }

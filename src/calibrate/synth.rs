@@ -194,8 +194,8 @@ mod tests {
         let truth = signals(&cam, &lamp, &refl, t);
         for (p, pixels) in px.iter().enumerate() {
             let s = chart::summarise(pixels, 1.0);
-            for c in 0..3 {
-                assert!((s.mean[c] - truth[p][c]).abs() < 1e-5, "patch {p} channel {c}: {} vs {}", s.mean[c], truth[p][c]);
+            for (c, (mean, truth)) in s.mean.iter().zip(&truth[p]).enumerate() {
+                assert!((mean - truth).abs() < 1e-5, "patch {p} channel {c}: {mean} vs {truth}");
             }
         }
     }
