@@ -4,8 +4,9 @@ report:
 description: >
   Calibrate a camera from synthetic ColorChecker photographs: the Nikon D5100 (NPL data)
   photographed under CIE A and D65 as 16-bit sRGB PNGs with 0.5% shot and 0.1% read noise;
-  the calibration sees only the files, the lamps and the exposures, finds the response curve
-  from the grey patches and fits the sensitivities in the PCA prior of the other cameras.
+  the calibration sees only the files, the lamps and the exposures, and finds the response
+  curve jointly with the sensitivities from every patch of both photographs, the
+  sensitivities in the PCA prior of the other cameras plus a smooth residual.
 spectra:
   A: {cie: A}
   D65: {cie: D65}
@@ -22,7 +23,12 @@ photograph:
 calibrate:
   photos: photograph
   chart: ohta
-  response: {greys: {order: 5}}
-  basis: {prior: {components: 2, cameras: ../data/cameras, exclude: [rawtoaces_nikon_d5100.csv]}}
+  # The response from every patch (a monotone spline fitted with the sensitivities), and
+  # the prior plus a smooth residual. With the greys' polynomial and the plain prior the
+  # curves came out at 6.2/2.0/3.5 % (R/G/B) but the residuals exceeded the noise (χ² 5165
+  # on 135 degrees of freedom: flagged "outside the prior"); with these, 3.4/1.7/7.4 %
+  # and residuals within the noise.
+  response: {joint: {}}
+  basis: {prior_residual: {components: 2, step_nm: 10, cameras: ../data/cameras, exclude: [rawtoaces_nikon_d5100.csv]}}
   wavelengths: [400, 720, 10]
   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv

@@ -179,9 +179,9 @@ impl Calibrate {
         curves.extend((0..3).map(|c| Series { name: format!("fitted {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Line, points: wl.iter().zip(&cal.fit.channels[c].curve).map(|(&l, &v)| (l, v / peak)).collect() }));
         if let Some(r) = &self.params.reference {
             // The reference scaled per channel onto the fit, as the curve error is measured.
-            for c in 0..3 {
+            for (c, name) in CHANNELS.iter().enumerate() {
                 let t = scaled_onto(&grid.sample(&r.channels[c]), &cal.fit.channels[c].curve);
-                curves.push(Series { name: format!("reference {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dashed, points: wl.iter().zip(&t).map(|(&l, &v)| (l, v / peak)).collect() });
+                curves.push(Series { name: format!("reference {name}"), colour: Colour::nth(c), mark: Mark::Dashed, points: wl.iter().zip(&t).map(|(&l, &v)| (l, v / peak)).collect() });
             }
         }
         Plot { title: "Recovered spectral sensitivities".into(), x: Axis::linear("wavelength", Some("nm")), y: Axis::linear("relative sensitivity", None), series: curves }.write_svg(&report.join("curves.svg"))?;
@@ -220,9 +220,9 @@ impl Calibrate {
         let mut response: Vec<Series> = (0..3)
             .map(|c| Series { name: format!("inverse response {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Line, points: (0..=100).map(|i| i as f64 / 100.0).map(|v| (v, cal.response[c].to_linear(v))).collect() })
             .collect();
-        for c in 0..3 {
+        for (c, name) in CHANNELS.iter().enumerate() {
             let points = NEUTRALS.iter().filter(|&&p| first.flags[p][c] == Flag::Ok).map(|&p| (first.codes[p][c], first.linear[p].mean[c])).collect();
-            response.push(Series { name: format!("greys {}", CHANNELS[c]), colour: Colour::nth(c), mark: Mark::Dots, points });
+            response.push(Series { name: format!("greys {name}"), colour: Colour::nth(c), mark: Mark::Dots, points });
         }
         let (code, linear) = (Axis::linear("code value", None), Axis::linear("linear signal", Some("1 = clipping")));
         Plot { title: "Response curve (code → linear) with the grey patches".into(), x: code, y: linear, series: response }.write_svg(&report.join("response.svg"))?;
@@ -477,7 +477,7 @@ pub(crate) mod tests {
     #[test]
     fn basis_auto_chooses_among_the_candidates_and_says_why() {
         let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration.yaml")).unwrap();
-        let auto = yaml.replace("basis: {prior: {components: 2,", "basis: {auto: {");
+        let auto = yaml.replace("basis: {prior_residual: {components: 2, step_nm: 10,", "basis: {auto: {");
         assert_ne!(auto, yaml);
         let (out, _) = photograph_and_calibrate(&auto);
         let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
