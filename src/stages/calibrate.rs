@@ -321,8 +321,12 @@ fn outside_sentence(cal: &Calibration) -> Option<String> {
         BasisKind::Prior { .. } | BasisKind::PriorResidual { .. } => "the camera is outside the prior".to_string(),
         _ => format!("the camera is outside what the {} basis can represent", crate::calibrate::model_selection::label(&cal.basis, &Smoothness::None)),
     };
+    // The greys' polynomial can be off by several per cent (issue 14), which the basis then
+    // cannot absorb: the residuals exceed the noise whatever the basis.
+    let greys = matches!(cal.response[0], crate::calibrate::response::ResponseCurve::Polynomial { .. });
+    let response = if greys { "; or the response fitted to the six greys is wrong: try `response: {joint: {}}`, which fits it to every patch" } else { "" };
     Some(format!(
-        "{what}: the fit's residuals exceed what the patches' noise explains (χ² {:.0} on {:.0} degrees of freedom, p = {:.1e} < {}); its curves follow the basis, not the camera: try `basis: auto` or a finer basis",
+        "{what}: the fit's residuals exceed what the patches' noise explains (χ² {:.0} on {:.0} degrees of freedom, p = {:.1e} < {}); its curves follow the basis, not the camera: try `basis: auto` or a finer basis{response}",
         m.chi_square,
         m.dof,
         m.p_value,
@@ -469,6 +473,23 @@ pub(crate) mod tests {
         assert_eq!((&fit["calibration"]["photos"][0]["file"], &fit["input_hashes"][0][0]), (&"photo_A_+0ev.png".into(), &"photo_A_+0ev.png".into()), "{}", fit["input_hashes"]);
         for f in ["curves.svg", "patches.svg", "residuals.svg", "response.svg", "calibration.html"] {
             assert!(out.path().join("report").join(f).is_file(), "{f}");
+        }
+    }
+
+    /// The shipped calibration fits within the patches' noise; with the response fitted to
+    /// the six greys instead (a polynomial off by several per cent) its residuals exceed the
+    /// noise, and the flag in the report says which response to try.
+    #[test]
+    fn the_flag_names_the_greys_response_when_it_fires_with_one() {
+        let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration.yaml")).unwrap();
+        let greys = shipped.replace("response: {joint: {}}", "response: {greys: {order: 5}}");
+        assert_ne!(greys, shipped);
+        for (yaml, flagged) in [(&shipped, false), (&greys, true)] {
+            let (out, ctx) = photograph_and_calibrate(yaml);
+            assert_eq!(ctx.meta()["outside_prior"], flagged, "{:?}", ctx.meta());
+            let html = std::fs::read_to_string(out.path().join("report/calibration.html")).unwrap();
+            assert_eq!(html.contains("calibration-flag"), flagged);
+            assert_eq!(html.contains("try `response: {joint: {}}`"), flagged);
         }
     }
 
