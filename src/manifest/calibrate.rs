@@ -252,6 +252,10 @@ pub enum BasisSpec {
     },
 }
 
+/// A prior's camera directory, the file names it leaves out by hand, and the distance
+/// within which it leaves out the photographed camera's twins ([`BasisSpec::cameras`]).
+pub type PriorCameras<'a> = (&'a Spanned<String>, &'a [Spanned<String>], f64);
+
 /// The `response:` entry of `calibrate:`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
@@ -441,6 +445,17 @@ impl BasisSpec {
         }
     }
 
+    /// The directory of training cameras this basis reads, its `exclude` names and
+    /// `exclude_within`; `None` for the bases that need no cameras (and `auto` without them).
+    pub fn cameras(&self) -> Option<PriorCameras<'_>> {
+        match self {
+            BasisSpec::Prior { cameras, exclude, exclude_within, .. }
+            | BasisSpec::PriorResidual { cameras, exclude, exclude_within, .. }
+            | BasisSpec::Auto { cameras: Some(cameras), exclude, exclude_within } => Some((cameras, exclude, *exclude_within)),
+            _ => None,
+        }
+    }
+
     /// The prior's training cameras (none for the other kinds, and for `auto` without
     /// `cameras`): every camera CSV of its
     /// directory, read, but those `exclude` names and those within `exclude_within` of
@@ -448,11 +463,8 @@ impl BasisSpec {
     /// on). A name in `exclude` that is not a file
     /// there is an error at the name, with the closest file name.
     pub fn training(&self, reads: &mut Reads, truth: Option<(&Sensitivities, &Grid)>) -> Result<Training, (Option<Location>, String)> {
-        let (cameras, exclude, exclude_within) = match self {
-            BasisSpec::Prior { cameras, exclude, exclude_within, .. }
-            | BasisSpec::PriorResidual { cameras, exclude, exclude_within, .. }
-            | BasisSpec::Auto { cameras: Some(cameras), exclude, exclude_within } => (cameras, exclude, *exclude_within),
-            _ => return Ok(Training::default()),
+        let Some((cameras, exclude, exclude_within)) = self.cameras() else {
+            return Ok(Training::default());
         };
         let files = reads.camera_files(&cameras.value).map_err(|e| (Some(cameras.referenced), e))?;
         let names: Vec<String> = files.iter().map(|f| f.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())).collect();

@@ -454,18 +454,24 @@ mod tests {
         cov / (va * vb).sqrt()
     }
 
-    /// The firefly scene (a small, very bright lamp found by BSDF sampling alone) cannot
-    /// meet a tight target: the clock stops it, it says so and that it is not reproducible,
-    /// and no pixel is NaN or Inf.
-    #[test]
-    fn a_firefly_scene_is_stopped_by_the_clock_and_says_so() {
+    /// The firefly scene (a small, very bright lamp found by BSDF sampling alone) rendered
+    /// to `target` from a pilot of 4 samples per pixel, one bin, BSDF sampling only.
+    fn firefly_render(target: &AccuracyTarget) -> (Film<1>, Counters, Adaptive) {
         let (scene, camera) = crate::render::health::tests::firefly_scene();
         let setup = SpectralSetup::<1, 1>::new(Representation::Bins(BoxBins::new(400.0, 700.0, 1).unwrap()), [mean_response()]);
         let prepared = scene.prepare(&setup);
         let tracer =
             PathTracer { scene: &scene, prepared: &prepared, setup: &setup, transport: Transport { max_depth: 2, rr_depth: 5, strategy: Strategy::Bsdf } };
+        render_adaptive(&tracer, &camera, Sampling { spp: 4, seed: 0, kind: Default::default() }, target, &|_| {}, &|_| {})
+    }
+
+    /// The firefly scene (a small, very bright lamp found by BSDF sampling alone) cannot
+    /// meet a tight target: the clock stops it, it says so and that it is not reproducible,
+    /// and no pixel is NaN or Inf.
+    #[test]
+    fn a_firefly_scene_is_stopped_by_the_clock_and_says_so() {
         let tight = AccuracyTarget { rel_error: 1e-4, confidence: 0.95, max_spp: u32::MAX, max_seconds: Some(0.5) };
-        let (film, counters, a) = render_adaptive(&tracer, &camera, Sampling { spp: 4, seed: 0, kind: Default::default() }, &tight, &|_| {}, &|_| {});
+        let (film, counters, a) = firefly_render(&tight);
         assert!(a.stop == Stop::MaxSeconds && !a.reproducible, "{}", a.summary());
         assert!(a.summary().contains("not reproducible"));
         assert!(!a.short.is_empty() && a.short.iter().all(|s| s.reason == Stop::MaxSeconds), "{a:?}");
@@ -476,13 +482,8 @@ mod tests {
     /// A render that ends at `max_spp` is deterministic and says which tiles fell short.
     #[test]
     fn the_sample_cap_stops_it_reproducibly() {
-        let (scene, camera) = crate::render::health::tests::firefly_scene();
-        let setup = SpectralSetup::<1, 1>::new(Representation::Bins(BoxBins::new(400.0, 700.0, 1).unwrap()), [mean_response()]);
-        let prepared = scene.prepare(&setup);
-        let tracer =
-            PathTracer { scene: &scene, prepared: &prepared, setup: &setup, transport: Transport { max_depth: 2, rr_depth: 5, strategy: Strategy::Bsdf } };
         let capped = AccuracyTarget { rel_error: 1e-4, confidence: 0.95, max_spp: 32, max_seconds: Some(600.0) };
-        let run = || render_adaptive(&tracer, &camera, Sampling { spp: 4, seed: 0, kind: Default::default() }, &capped, &|_| {}, &|_| {});
+        let run = || firefly_render(&capped);
         let (film, _, a) = run();
         assert!(a.stop == Stop::MaxSpp && a.reproducible && a.spp_max == 32, "{}", a.summary());
         assert!(!a.short.is_empty() && a.short.iter().all(|s| s.reason == Stop::MaxSpp && s.tile.spp == 32));

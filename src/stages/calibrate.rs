@@ -656,16 +656,7 @@ pub(crate) mod tests {
                     response: {s_curve: {gamma: 2.2, contrast: 0.4}}\n  format: png8\n  noise: {shot: 0.005, read: 0.0005}\n  seed: 5\ncalibrate:\n  photos: photograph\n  \
                     response: {joint: {}}\n  basis: {boxes: {n: 9}}\n";
         assert!(check_yaml(yaml).is_empty(), "{:#?}", check_yaml(yaml));
-        let builder = plan_yaml(yaml).unwrap();
-        let nodes = builder.nodes();
-        let shot = tempfile::tempdir().unwrap();
-        let mut ctx = StageContext::new(BTreeMap::new(), shot.path().to_path_buf(), crate::progress::Progress::hidden());
-        nodes[0].stage.run(&mut ctx).unwrap();
-        let files = std::fs::read_dir(shot.path()).unwrap().map(|e| e.unwrap()).map(|e| (e.file_name().into_string().unwrap(), e.path())).collect();
-        let out = tempfile::tempdir().unwrap();
-        let inputs = BTreeMap::from([("photograph".to_string(), Artifact { files, meta: Default::default() })]);
-        let mut ctx = StageContext::new(inputs, out.path().to_path_buf(), crate::progress::Progress::hidden());
-        nodes[1].stage.run(&mut ctx).unwrap();
+        let (out, _) = photograph_and_calibrate(yaml);
         let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("fit.json")).unwrap()).unwrap();
         let report = &fit["calibration"]["joint_response"];
         assert_eq!(report["intervals"], 8, "{report}");

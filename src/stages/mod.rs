@@ -232,9 +232,7 @@ mod tests {
                 assert!(reads.contains(&path), "{} names {}, which no read records", file.display(), path.display());
             }
             // A prior reads a directory of cameras; a fine basis reads none.
-            use crate::manifest::calibrate::BasisSpec;
-            let prior = |b: &BasisSpec| matches!(b, BasisSpec::Prior { .. } | BasisSpec::PriorResidual { .. } | BasisSpec::Auto { cameras: Some(_), .. });
-            let cameras = exp.manifest.calibrate.as_ref().is_some_and(|c| prior(&c.basis)) || exp.manifest.calibration_accuracy.is_some();
+            let cameras = exp.manifest.calibrate.as_ref().is_some_and(|c| c.basis.cameras().is_some()) || exp.manifest.calibration_accuracy.is_some();
             assert!(!named.is_empty() || exp.manifest.spectral_resolution.is_some(), "{}: the manifest names data files", file.display());
             if cameras {
                 assert!(reads.iter().filter(|r| r.starts_with(dir.join("../data/cameras"))).count() > 40, "a listed directory's files are recorded");
