@@ -240,15 +240,46 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
     let photos: Vec<PhotoInput> = photos.iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, p)| p.clone()).collect();
     let located: Vec<_> = located.into_iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, l)| l).collect();
     let code_means: Vec<_> = code_means.into_iter().enumerate().filter(|(k, _)| keep(k)).map(|(_, c)| c).collect();
-    let (response, joint_response) = find_response(&photos, settings, &code_means)?;
+    let first = (settings.basis.clone(), settings.smoothness.clone());
+    let (response, joint_response) = find_response(&photos, settings, &first, &code_means)?;
+    let (out, observations) = linearise(&photos, &located, &code_means, &response, settings)?;
+    let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| settings.grid.sample(r)).collect();
+    let (kind, smoothness, selection) = if settings.candidates.is_empty() {
+        (settings.basis.clone(), settings.smoothness.clone(), None)
+    } else {
+        let selection = model_selection::select(&settings.grid, &reflectances, &observations, &settings.training, &settings.candidates)?;
+        let Candidate { basis, smoothness } = selection.scores[selection.chosen].candidate.clone();
+        (basis, smoothness, Some(selection))
+    };
+    // The joint response was fitted with the basis given (with `auto`, the first candidate);
+    // when the selection chose another, the curve is fitted again with the chosen one, so
+    // that the response and the sensitivities come from one model.
+    let (response, joint_response, out, observations) = if joint_response.is_some() && (kind.clone(), smoothness.clone()) != first {
+        let (response, joint_response) = find_response(&photos, settings, &(kind.clone(), smoothness.clone()), &code_means)?;
+        let (out, observations) = linearise(&photos, &located, &code_means, &response, settings)?;
+        (response, joint_response, out, observations)
+    } else {
+        (response, joint_response, out, observations)
+    };
+    let basis = Basis::new(&kind, &settings.grid, &settings.training)?;
+    let fit = sensitivity_fit::fit(&settings.grid, &reflectances, &observations, &basis, &smoothness)?;
+    let curve = |c: usize| settings.grid.to_spectrum(fit.channels[c].curve.clone());
+    let sensitivities = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
+    let misfit = misfit::test(&fit);
+    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), basis: kind, selection, dropped, misfit, joint_response })
+}
+
+/// Each photograph's patches through the `response`, divided by the light across the chart
+/// ([`Illumination`]), flagged and gathered as the sensitivity fit's observations.
+fn linearise(photos: &[PhotoInput], located: &[Located], code_means: &[Vec<PatchSample>], response: &[ResponseCurve; 3], settings: &Settings) -> anyhow::Result<(Vec<PhotoPatches>, Vec<Observation>)> {
     let mut out = Vec::new();
     let mut observations = Vec::new();
-    for ((p, (photo, codes, refined_corners, location)), code_stats) in photos.iter().zip(&located).zip(&code_means) {
+    for ((p, (photo, codes, refined_corners, location)), code_stats) in photos.iter().zip(located).zip(code_means) {
         let lin: Vec<Vec<[f64; 3]>> = codes.iter().map(|px| px.iter().map(|v| std::array::from_fn(|c| response[c].to_linear(v[c]))).collect()).collect();
         let (gradient, lin) = match settings.illumination {
             Illumination::Even => (None, lin),
             Illumination::FittedGradient => (Some(Gradient::fit(&lin, &location.positions(photo)).map_err(|e| anyhow::anyhow!("{}: {e}", p.path.display()))?), lin),
-            Illumination::FlatField => (None, flat_fielded(p, photo, location, &response, lin)?),
+            Illumination::FlatField => (None, flat_fielded(p, photo, location, response, lin)?),
         };
         let linear: Vec<PatchSample> = lin
             .iter()
@@ -283,20 +314,7 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
             illumination: gradient,
         });
     }
-    let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| settings.grid.sample(r)).collect();
-    let (kind, smoothness, selection) = if settings.candidates.is_empty() {
-        (settings.basis.clone(), settings.smoothness.clone(), None)
-    } else {
-        let selection = model_selection::select(&settings.grid, &reflectances, &observations, &settings.training, &settings.candidates)?;
-        let Candidate { basis, smoothness } = selection.scores[selection.chosen].candidate.clone();
-        (basis, smoothness, Some(selection))
-    };
-    let basis = Basis::new(&kind, &settings.grid, &settings.training)?;
-    let fit = sensitivity_fit::fit(&settings.grid, &reflectances, &observations, &basis, &smoothness)?;
-    let curve = |c: usize| settings.grid.to_spectrum(fit.channels[c].curve.clone());
-    let sensitivities = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
-    let misfit = misfit::test(&fit);
-    Ok(Calibration { response, photos: out, fit, sensitivities, wavelengths: settings.grid.wavelengths().to_vec(), basis: kind, selection, dropped, misfit, joint_response })
+    Ok((out, observations))
 }
 
 /// `lin` (each patch's linear pixel values) divided by the light the flat field of `p`
@@ -404,7 +422,7 @@ const MIN_CODE: f64 = 2.0 / 255.0;
 /// [`response_fit::fit_polynomial`]).
 const JOINT_START_ORDER: usize = 5;
 
-fn find_response(photos: &[PhotoInput], settings: &Settings, codes: &[Vec<PatchSample>]) -> anyhow::Result<([ResponseCurve; 3], Option<JointReport>)> {
+fn find_response(photos: &[PhotoInput], settings: &Settings, (kind, smoothness): &(BasisKind, Smoothness), codes: &[Vec<PatchSample>]) -> anyhow::Result<([ResponseCurve; 3], Option<JointReport>)> {
     match &settings.response {
         ResponseMode::Given(curve) => {
             curve.validate()?;
@@ -437,8 +455,8 @@ fn find_response(photos: &[PhotoInput], settings: &Settings, codes: &[Vec<PatchS
                 })
                 .collect();
             let reflectances: Vec<Vec<f64>> = settings.reflectances.iter().map(|r| grid.sample(r)).collect();
-            let basis = Basis::new(&settings.basis, grid, &settings.training)?;
-            let (curve, report) = joint_response::fit(grid, &reflectances, &shots, &basis, &settings.smoothness, &start, *intervals)?;
+            let basis = Basis::new(kind, grid, &settings.training)?;
+            let (curve, report) = joint_response::fit(grid, &reflectances, &shots, &basis, smoothness, &start, *intervals)?;
             Ok(([curve.clone(), curve.clone(), curve], Some(report)))
         }
     }
@@ -694,5 +712,27 @@ mod tests {
         photo.lamp = Spectrum::new(vec![450.0, 650.0], vec![1.0, 1.0], crate::spectrum::Outside::Zero).unwrap();
         let err = calibrate(&[photo], &settings(ResponseMode::Given(ResponseCurve::Srgb))).unwrap_err().to_string();
         assert!(err.contains("tabulated over 450–650 nm") && err.contains("400–720"), "{err}");
+    }
+
+    /// With `basis: auto` and the joint response, the curve is fitted with the basis the
+    /// selection chose, not the first candidate: the result is the one that basis gives
+    /// when it is asked for directly.
+    #[test]
+    fn the_joint_response_uses_the_basis_auto_chose() {
+        use crate::calibrate::accuracy::{Trial, photographs_through};
+        use crate::calibrate::model_selection::Candidate;
+        let truth = testdata::camera("rawtoaces_nikon_d5100.csv");
+        let lamps = [cie::illuminant("A").unwrap(), cie::illuminant("D65").unwrap()];
+        let trial = Trial { truth: &truth, lamps: &lamps, reflectances: &chart(), noise: 0.005, seed: 5 };
+        let (inputs, images) = photographs_through(&trial, &ResponseCurve::SCurve { gamma: 2.2, contrast: 0.4 }).unwrap();
+        let fine = Candidate { basis: BasisKind::Fine { step_nm: 10.0 }, smoothness: Smoothness::CrossValidated };
+        let boxes = Candidate { basis: BasisKind::Boxes { n: 4 }, smoothness: Smoothness::None };
+        let joint = ResponseMode::Joint { intervals: 8 };
+        let auto = Settings { basis: boxes.basis.clone(), candidates: vec![boxes, fine.clone()], ..settings(joint.clone()) };
+        let chosen = calibrate_images(&inputs, images.clone(), &auto).unwrap();
+        assert_eq!(chosen.basis, fine.basis, "the test needs the selection to choose another basis than the first");
+        let direct = calibrate_images(&inputs, images, &Settings { basis: fine.basis, smoothness: fine.smoothness, ..settings(joint) }).unwrap();
+        assert_eq!(chosen.response, direct.response);
+        assert_eq!(chosen.fit.channels[1].curve, direct.fit.channels[1].curve);
     }
 }
