@@ -128,21 +128,32 @@ pub fn photographs(trial: &Trial) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>
 
 /// As [`photographs`], through the camera's `response` curve instead of sRGB.
 pub fn photographs_through(trial: &Trial, response: &ResponseCurve) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>)> {
+    bracketed(trial, response, &[0.0])
+}
+
+/// As [`photographs_through`], each lamp photographed once at every exposure of `stops`
+/// (in EV relative to the one that puts the brightest patch at [`WHITE_LEVEL`]): a bracket,
+/// whose darker frames bring the dark patches' codes down where one frame has no patch.
+pub fn bracketed(trial: &Trial, response: &ResponseCurve, stops: &[f64]) -> anyhow::Result<(Vec<PhotoInput>, Vec<Photo>)> {
     let [width, height] = PHOTO_SIZE;
     let layout = Layout { width, height, corners: crate::stages::photograph::default_corners(width, height) };
     let mut inputs = Vec::new();
     let mut images = Vec::new();
-    for (l, lamp) in trial.lamps.iter().enumerate() {
-        let t = synth::exposure_for(trial.truth, lamp, trial.reflectances, WHITE_LEVEL)?;
-        let sensor = Sensor { shot_noise: trial.noise, read_noise: 0.1 * trial.noise, response: response.clone(), seed: trial.seed * 64 + l as u64 };
-        let mut photo = synth::photograph(trial.truth, lamp, trial.reflectances, t, &layout, &sensor)?;
-        // What `Photo::write` with `Format::Png8` and reading back give.
-        for v in photo.pixels.iter_mut().flatten() {
-            *v = (v.clamp(0.0, 1.0) * 255.0).round() / 255.0;
+    for (k, stop) in stops.iter().enumerate() {
+        for (l, lamp) in trial.lamps.iter().enumerate() {
+            let t = synth::exposure_for(trial.truth, lamp, trial.reflectances, WHITE_LEVEL)? * stop.exp2();
+            let seed = trial.seed * 64 + (k * trial.lamps.len() + l) as u64;
+            let sensor = Sensor { shot_noise: trial.noise, read_noise: 0.1 * trial.noise, response: response.clone(), seed };
+            let mut photo = synth::photograph(trial.truth, lamp, trial.reflectances, t, &layout, &sensor)?;
+            // What `Photo::write` with `Format::Png8` and reading back give.
+            for v in photo.pixels.iter_mut().flatten() {
+                *v = (v.clamp(0.0, 1.0) * 255.0).round() / 255.0;
+            }
+            photo.bits = 8;
+            let path = format!("photo {} (lamp {}, {stop:+} EV)", inputs.len() + 1, l + 1).into();
+            inputs.push(PhotoInput { path, lamp: lamp.clone(), exposure: t, corners: layout.corners, mosaic: None, flat_field: None });
+            images.push(photo);
         }
-        photo.bits = 8;
-        inputs.push(PhotoInput { path: format!("photo {} (lamp {})", l + 1, l + 1).into(), lamp: lamp.clone(), exposure: t, corners: layout.corners, mosaic: None, flat_field: None });
-        images.push(photo);
     }
     Ok((inputs, images))
 }
