@@ -22,7 +22,7 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::basis::{Basis, BasisKind};
-use super::calibration::{PhotoInput, Settings, calibrate_images};
+use super::calibration::{PhotoInput, ResponseMode, Settings, calibrate_images};
 use super::grid::Grid;
 use super::photo::Photo;
 use super::response::ResponseCurve;
@@ -63,7 +63,15 @@ pub struct Errors {
     /// Whether the residuals exceed what the noise explains ([`super::misfit`]); `None`
     /// when the noise is not known (noise-free trials).
     pub outside: Option<bool>,
+    /// With a fitted response curve, its relative error over codes
+    /// [`RESPONSE_CODES`] against the photographs' true one; `None` when the curve is given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub response_rel: Option<f64>,
 }
+
+/// The codes over which a fitted response is scored (issue 14, item 5): the darkest and
+/// brightest 5 % are left out, where 8-bit codes carry little signal or clip.
+pub const RESPONSE_CODES: [f64; 2] = [0.05, 0.95];
 
 /// Simulates the photographs, fits, and measures the errors against `truth` under `eval`.
 pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, eval: &Spectrum) -> anyhow::Result<Errors> {
@@ -110,7 +118,7 @@ pub fn errors(truth: &Sensitivities, fit: &SensitivityFit, grid: &Grid, reflecta
     let got = synth::signals(&recovered, eval, reflectances, 1.0);
     let (prediction_rel, prediction_angle_deg) = prediction_errors(&want, &got);
     let delta_e00 = colour_error(&want, &got, reflectances, eval)?;
-    Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg, delta_e00, band_coverage, outside })
+    Ok(Errors { curve_rel_rmse, prediction_rel, prediction_angle_deg, delta_e00, band_coverage, outside, response_rel: None })
 }
 
 /// Image size of the photographed trials: the `photograph` stage's default.
@@ -158,16 +166,18 @@ pub fn bracketed(trial: &Trial, response: &ResponseCurve, stops: &[f64]) -> anyh
     Ok((inputs, images))
 }
 
-/// One trial through photographs ([`photographs`]) and the whole calibration with each of
-/// `settings` (whose chart must be the trial's) on the same photographs, against the truth
-/// under `eval`.
-pub fn run_photographed(trial: &Trial, settings: &[Settings], eval: &Spectrum) -> anyhow::Result<Vec<Errors>> {
-    let (inputs, images) = photographs(trial)?;
+/// One trial through photographs at each exposure of `bracket_ev` ([`bracketed`], sRGB) and
+/// the whole calibration with each of `settings` (whose chart must be the trial's) on the
+/// same photographs, against the truth under `eval` (and the sRGB curve, when the settings
+/// fit the response).
+pub fn run_photographed(trial: &Trial, bracket_ev: &[f64], settings: &[Settings], eval: &Spectrum) -> anyhow::Result<Vec<Errors>> {
+    let (inputs, images) = bracketed(trial, &ResponseCurve::Srgb, bracket_ev)?;
     settings
         .iter()
         .map(|s| {
             let cal = calibrate_images(&inputs, images.clone(), s)?;
-            errors(trial.truth, &cal.fit, &s.grid, trial.reflectances, eval)
+            let response_rel = (!matches!(s.response, ResponseMode::Given(_))).then(|| cal.response[1].relative_difference_over(&ResponseCurve::Srgb, RESPONSE_CODES[0], RESPONSE_CODES[1]));
+            Ok(Errors { response_rel, ..errors(trial.truth, &cal.fit, &s.grid, trial.reflectances, eval)? })
         })
         .collect()
 }

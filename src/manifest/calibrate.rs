@@ -21,7 +21,7 @@
 //!   chart: ohta                    # or babelcolor, or {csv: my_chart.csv}: your chart's 24 measured spectra
 //!   response: {greys: {order: 5}}  # {given: srgb} / {bracket: {smoothness: 20}}
 //!                                  # or {joint: {intervals: 8}}: from every patch jointly with the sensitivities
-//!                                  #   (a monotone spline, shared by the channels; with `basis: auto` it uses the first candidate)
+//!                                  #   (a monotone spline, shared by the channels; with `basis: auto`, fitted with the basis chosen)
 //!   basis: {prior: {components: 2, cameras: ../data/cameras}}   # {boxes: {n: 9}} / {gaussian: {n: 8}} / {fine: {step_nm: 10}}
 //!                                  # / {prior_residual: {components: 2, step_nm: 10, cameras: ../data/cameras}}: the prior
 //!                                  #   plus a smooth residual every step_nm (cross-validated weight, smoothness default
@@ -33,11 +33,25 @@
 //!   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # optional, report only
 //!   illumination: fitted_gradient  # divide out a linear light gradient fitted from within-patch slopes (`even` by default),
 //!                                  # or flat_field: divide by each photo's `flat_field: FILE` (a grey card in the chart's place)
+//! calibration_accuracy:            # every camera of a directory recovered in turn (`stages::calibration_accuracy`)
+//!   cameras: ../data/cameras
+//!   chart: ohta
+//!   noise: [0, 0.005, 0.02]        # σ, fraction of the largest patch value
+//!   bases: [{boxes: {n: 9}}, {prior_residual: {components: 2, step_nm: 10}}]
+//!   lamp_sets: [[A], [A, D65]]
+//!   evaluate: D65
+//!   wavelengths: [400, 720, 10]
+//!   photographed:                  # through photographs and the whole calibration: family left out, synthetic cameras
+//!     noise: 0.005
+//!     lamps: [A, D65]
+//!     bracket_ev: [0, -2]          # exposures per lamp in stops ([0] by default)
+//!     response: {joint: {}}        # as calibrate.response; {given: srgb} (the photographs' curve) by default
 //! ```
 //!
 //! Ranges: a photograph's `size` is at least 60 × 40 (a readable chart) and within the
 //! image limits ([`super::check::MAX_IMAGE_PIXELS`]); `white_level` is positive, noise ≥ 0,
-//! `lamps` and `bracket_ev` not empty. A solve grid `[first, last, step]` has
+//! `lamps` and `bracket_ev` not empty (the photographed evaluations' `bracket_ev` within
+//! −10 … 3 stops, two at least for `response: {bracket: …}`). A solve grid `[first, last, step]` has
 //! `first < last`, `step > 0`, a whole number of steps and at most [`MAX_GRID_SAMPLES`]
 //! samples; every lamp covers it. `greys: {order}` is 1–5, `joint: {intervals}` 2–16, a
 //! bracket's smoothness ≥ 0, a
@@ -285,6 +299,19 @@ pub enum ResponseModeSpec {
     },
 }
 
+impl ResponseModeSpec {
+    /// The calibration's response mode this entry asks for.
+    pub fn mode(&self) -> crate::calibrate::calibration::ResponseMode {
+        use crate::calibrate::calibration::ResponseMode;
+        match self {
+            ResponseModeSpec::Given(r) => ResponseMode::Given(r.curve()),
+            ResponseModeSpec::Greys { order, per_channel } => ResponseMode::Greys { order: *order, per_channel: *per_channel },
+            ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
+            ResponseModeSpec::Joint { intervals } => ResponseMode::Joint { intervals: *intervals },
+        }
+    }
+}
+
 /// The `calibrate:` section.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -388,8 +415,25 @@ pub struct PhotographedSpec {
     /// Shot noise σ at full scale (read noise is a tenth of it); 0.005 by default.
     #[serde(default = "default_photographed_noise")]
     pub noise: f64,
-    /// Lamps (names in `spectra:`), one photograph per lamp.
+    /// Lamps (names in `spectra:`), one photograph per lamp and exposure.
     pub lamps: Vec<Spanned<String>>,
+    /// Exposures per lamp in stops (0: the brightest patch at the `photograph` stage's white
+    /// level); `[0]` by default. A bracket such as `[0, -2]` puts the dark patches at the low
+    /// codes a response fit needs.
+    #[serde(default = "single_exposure")]
+    pub bracket_ev: Vec<f64>,
+    /// How the calibrations find the response curve, as `calibrate.response`; the sRGB
+    /// curve (the photographs' own) given by default.
+    #[serde(default = "given_srgb")]
+    pub response: ResponseModeSpec,
+}
+
+fn single_exposure() -> Vec<f64> {
+    vec![0.0]
+}
+
+fn given_srgb() -> ResponseModeSpec {
+    ResponseModeSpec::Given(ResponseSpec::Srgb)
 }
 
 fn default_photographed_noise() -> f64 {
@@ -525,6 +569,34 @@ fn check_basis(cx: &mut CheckCx, path: &str, kind: &BasisKind, grid: &Grid, trai
 }
 
 /// Checks that the lamp `name` (when loaded) covers `grid`.
+/// Checks a `response:` entry at `path`.
+fn check_response(cx: &mut CheckCx, path: &str, response: &ResponseModeSpec) {
+    match response {
+        ResponseModeSpec::Given(r) => {
+            if let Err(e) = r.curve().validate() {
+                cx.error_path(path, format!("{path}: {e:#}"));
+            }
+        }
+        ResponseModeSpec::Greys { order, .. } => {
+            if !(1..=5).contains(order) {
+                cx.error_path(&format!("{path}.greys.order"), format!("{path}: `greys: {{order: {order}}}` must be 1 … 5 (six grey patches)"));
+            }
+        }
+        ResponseModeSpec::Bracket { smoothness } => {
+            cx.non_negative(&format!("{path}.bracket.smoothness"), *smoothness);
+        }
+        ResponseModeSpec::Joint { intervals } => {
+            let allowed = crate::calibrate::joint_response::INTERVALS;
+            if !allowed.contains(intervals) {
+                cx.error_path(
+                    &format!("{path}.joint.intervals"),
+                    format!("{path}: `joint: {{intervals: {intervals}}}` must be {} … {} (spline intervals over the code range)", allowed.start(), allowed.end()),
+                );
+            }
+        }
+    }
+}
+
 fn check_covered(cx: &mut CheckCx, name: &Spanned<String>, grid: &Grid, what: &str) {
     if let Some(lamp) = cx.spectrum(&name.value)
         && let Err(e) = grid.check_covered(lamp, &format!("{what} {:?}", name.value))
@@ -584,30 +656,7 @@ impl CalibrateSection {
             Err((Some(at), e)) => cx.error_at(&at, format!("calibrate.basis: {e}")),
             Err((None, e)) => cx.error_path("calibrate.basis", format!("calibrate.basis: {e}")),
         }
-        match &self.response {
-            ResponseModeSpec::Given(r) => {
-                if let Err(e) = r.curve().validate() {
-                    cx.error_path("calibrate.response", format!("calibrate.response: {e:#}"));
-                }
-            }
-            ResponseModeSpec::Greys { order, .. } => {
-                if !(1..=5).contains(order) {
-                    cx.error_path("calibrate.response.greys.order", format!("calibrate.response: `greys: {{order: {order}}}` must be 1 … 5 (six grey patches)"));
-                }
-            }
-            ResponseModeSpec::Bracket { smoothness } => {
-                cx.non_negative("calibrate.response.bracket.smoothness", *smoothness);
-            }
-            ResponseModeSpec::Joint { intervals } => {
-                let allowed = crate::calibrate::joint_response::INTERVALS;
-                if !allowed.contains(intervals) {
-                    cx.error_path(
-                        "calibrate.response.joint.intervals",
-                        format!("calibrate.response: `joint: {{intervals: {intervals}}}` must be {} … {} (spline intervals over the code range)", allowed.start(), allowed.end()),
-                    );
-                }
-            }
-        }
+        check_response(cx, "calibrate.response", &self.response);
         if let Some(crate::calibrate::sensitivity_fit::Smoothness::Fixed { tau }) = &self.smoothness {
             cx.non_negative("calibrate.smoothness.fixed.tau", *tau);
         }
@@ -718,6 +767,17 @@ impl Check for AccuracySection {
         if let Some(ph) = &self.photographed {
             cx.non_negative("calibration_accuracy.photographed.noise", ph.noise);
             cx.not_empty("calibration_accuracy.photographed.lamps", &ph.lamps, "one lamp at least");
+            if cx.not_empty("calibration_accuracy.photographed.bracket_ev", &ph.bracket_ev, "one value at least (0 for a single photograph per lamp)") {
+                for (i, ev) in ph.bracket_ev.iter().enumerate() {
+                    if !(-10.0..=3.0).contains(ev) {
+                        cx.error_path(&format!("calibration_accuracy.photographed.bracket_ev.{i}"), format!("calibration_accuracy.photographed.bracket_ev.{i} = {ev}; it must be −10 … 3 stops from the exposure that puts the white patch at 85 % of clipping"));
+                    }
+                }
+            }
+            check_response(cx, "calibration_accuracy.photographed.response", &ph.response);
+            if matches!(ph.response, ResponseModeSpec::Bracket { .. }) && ph.bracket_ev.len() < 2 {
+                cx.error_path("calibration_accuracy.photographed.response", "calibration_accuracy.photographed.response: `bracket` needs two exposures per lamp at least; give them in `bracket_ev`");
+            }
             for name in &ph.lamps {
                 if cx.spectrum_ref(name)
                     && let Some(grid) = &grid

@@ -14,13 +14,13 @@ use super::{Planner, located};
 use crate::calibrate::accuracy::{default_smoothness, scaled_onto, scaled_rel_error};
 use crate::calibrate::basis::BasisKind;
 use crate::calibrate::cameras::LeftOut;
-use crate::calibrate::calibration::{self, Calibration, Flag, PhotoInput, ResponseMode, Settings};
+use crate::calibrate::calibration::{self, Calibration, Flag, PhotoInput, Settings};
 use crate::calibrate::chart::NEUTRALS;
 use crate::calibrate::misfit;
 use crate::calibrate::model_selection::Selection;
 use crate::calibrate::sensitivity_fit::Smoothness;
 use crate::calibrate::sensitivity_fit::predict;
-use crate::manifest::calibrate::{PhotoSource, ResponseModeSpec, solve_grid};
+use crate::manifest::calibrate::{PhotoSource, solve_grid};
 use crate::plot::{Axis, Colour, Mark, Plot, Series};
 use crate::spectrum::{Sensitivities, Spectrum};
 use crate::stage::{Stage, StageContext};
@@ -385,12 +385,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let candidates = s.basis.candidates(training.cameras.len());
     // With `auto` the fit's basis is chosen among the candidates; the first stands here.
     let kind = s.basis.kind().unwrap_or_else(|| candidates[0].basis.clone());
-    let response = match &s.response {
-        ResponseModeSpec::Given(r) => ResponseMode::Given(r.curve()),
-        ResponseModeSpec::Greys { order, per_channel } => ResponseMode::Greys { order: *order, per_channel: *per_channel },
-        ResponseModeSpec::Bracket { smoothness } => ResponseMode::Bracket { smoothness: *smoothness },
-        ResponseModeSpec::Joint { intervals } => ResponseMode::Joint { intervals: *intervals },
-    };
+    let response = s.response.mode();
     let smoothness = s.smoothness.clone().unwrap_or_else(|| default_smoothness(&kind));
     let settings = Settings {
         grid,

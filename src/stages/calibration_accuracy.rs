@@ -14,7 +14,6 @@ use crate::calibrate::accuracy::{self, Errors, Trial, default_smoothness};
 use crate::calibrate::basis::{Basis, BasisKind};
 use crate::calibrate::calibration::{ResponseMode, Settings};
 use crate::calibrate::grid::Grid;
-use crate::calibrate::response::ResponseCurve;
 use crate::calibrate::{families, model_selection, synthetic_cameras};
 use crate::manifest::calibrate::solve_grid;
 use crate::plot::{Axis, Colour, Mark, Plot, Series};
@@ -43,13 +42,17 @@ pub struct AccuracyParams {
     pub photographed: Option<PhotographedParams>,
 }
 
-/// The photographed evaluations' noise and lamps.
+/// The photographed evaluations' noise, lamps, exposures and response mode.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PhotographedParams {
     /// Shot noise σ at full scale.
     pub noise: f64,
     /// `(names joined by +, spectra)`.
     pub lamps: (String, Vec<Spectrum>),
+    /// Exposures per lamp, in stops.
+    pub bracket_ev: Vec<f64>,
+    /// How the calibrations find the response curve.
+    pub response: ResponseMode,
 }
 
 /// The two photographed evaluations' trials (every camera × basis).
@@ -103,6 +106,10 @@ pub struct SummaryRow {
     /// Cameras whose residuals exceed what the noise explains, of those with known noise
     /// (`k/n`; `–` without noise).
     pub flagged: String,
+    /// Mean relative error (%) of the fitted response curve over codes 0.05–0.95 (target
+    /// ≤ 1 %); `None` when the curve was given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub response: Option<f64>,
 }
 
 /// The stage.
@@ -113,6 +120,16 @@ pub struct CalibrationAccuracy {
 
 fn basis_label(b: &BasisKind) -> String {
     model_selection::label(b, &default_smoothness(b))
+}
+
+/// How a response mode is written in a manifest, for the report.
+fn response_label(mode: &ResponseMode) -> String {
+    match mode {
+        ResponseMode::Given(curve) => format!("given {curve:?}"),
+        ResponseMode::Greys { order, .. } => format!("greys, degree {order}"),
+        ResponseMode::Bracket { smoothness } => format!("Debevec–Malik, smoothness {smoothness}"),
+        ResponseMode::Joint { intervals } => format!("joint with the sensitivities, {intervals} spline intervals"),
+    }
 }
 
 impl CalibrationAccuracy {
@@ -169,7 +186,7 @@ impl CalibrationAccuracy {
                     grid: p.grid.clone(),
                     basis: kind.clone(),
                     smoothness: default_smoothness(kind),
-                    response: ResponseMode::Given(ResponseCurve::Srgb),
+                    response: ph.response.clone(),
                     reflectances: p.reflectances.clone(),
                     training: training.clone(),
                     candidates: Vec::new(),
@@ -177,7 +194,7 @@ impl CalibrationAccuracy {
                 })
                 .collect();
             let trial = Trial { truth, lamps: &ph.lamps.1, reflectances: &p.reflectances, noise: ph.noise, seed: 1_000_000 + k as u64 };
-            let errors = accuracy::run_photographed(&trial, &settings, &p.evaluate.1).with_context(|| format!("{name}, photographed"))?;
+            let errors = accuracy::run_photographed(&trial, &ph.bracket_ev, &settings, &p.evaluate.1).with_context(|| format!("{name}, photographed"))?;
             progress.inc(1);
             let row = |(kind, errors)| TrialRow { camera: name.to_string(), basis: basis_label(kind), lamps: ph.lamps.0.clone(), noise: ph.noise, errors };
             Ok(p.bases.iter().zip(errors).map(row).collect())
@@ -208,6 +225,8 @@ fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
             let ok = rows.iter().filter(|r| r.errors.curve_rel_rmse.iter().all(|&e| e <= 0.10) && r.errors.prediction_rel <= 0.015).count();
             let tested: Vec<bool> = rows.iter().filter_map(|r| r.errors.outside).collect();
             let flagged = if tested.is_empty() { "–".to_string() } else { format!("{}/{}", tested.iter().filter(|&&o| o).count(), tested.len()) };
+            let responses: Vec<f64> = rows.iter().filter_map(|r| r.errors.response_rel).collect();
+            let response = (!responses.is_empty()).then(|| 100.0 * responses.iter().sum::<f64>() / responses.len() as f64);
             SummaryRow {
                 curve_r: mean(&|e| e.curve_rel_rmse[0]),
                 curve_g: mean(&|e| e.curve_rel_rmse[1]),
@@ -217,6 +236,7 @@ fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
                 meeting_targets: format!("{ok}/{}", rows.len()),
                 band_coverage: mean(&|e| e.band_coverage.iter().sum::<f64>() / 3.0),
                 flagged,
+                response,
                 basis,
                 lamps,
                 noise_percent: 100.0 * noise,
@@ -226,10 +246,13 @@ fn summarise(trials: &[TrialRow]) -> Vec<SummaryRow> {
 }
 
 /// A table of summary rows under `caption`, each mean marked ✓ (meets its target: curve
-/// ≤ 10 % per channel, prediction ≤ 1.5 %, band coverage ≥ 90 %) or ✗.
+/// ≤ 10 % per channel, prediction ≤ 1.5 %, band coverage ≥ 90 %, a fitted response ≤ 1 %)
+/// or ✗; the response column only when some row fitted one.
 fn html_table(caption: &str, rows: &[SummaryRow]) -> String {
+    let fitted = rows.iter().any(|r| r.response.is_some());
     let mut h = format!(
-        "<table class=\"calibration-accuracy\">\n<caption>{caption}</caption>\n<tr><th>basis</th><th>lamps</th><th>noise %</th><th>curve R %</th><th>curve G %</th><th>curve B %</th><th>prediction %</th><th>ΔE00</th><th>meeting targets</th><th>95 % band coverage %</th><th>flagged outside</th></tr>\n"
+        "<table class=\"calibration-accuracy\">\n<caption>{caption}</caption>\n<tr><th>basis</th><th>lamps</th><th>noise %</th><th>curve R %</th><th>curve G %</th><th>curve B %</th><th>prediction %</th><th>ΔE00</th><th>meeting targets</th><th>95 % band coverage %</th><th>flagged outside</th>{}</tr>\n",
+        if fitted { "<th>response % (codes 0.05–0.95)</th>" } else { "" }
     );
     let marked_if = |meets: bool, value: f64, digits: usize| {
         let (class, mark) = if meets { ("meets", "✓") } else { ("misses", "✗") };
@@ -239,7 +262,7 @@ fn html_table(caption: &str, rows: &[SummaryRow]) -> String {
     for r in rows {
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td>{}{}{}{}<td>{:.2}</td><td>{}</td>{}<td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td>{}{}{}{}<td>{:.2}</td><td>{}</td>{}<td>{}</td>{}</tr>",
             r.basis,
             r.lamps,
             r.noise_percent,
@@ -250,7 +273,12 @@ fn html_table(caption: &str, rows: &[SummaryRow]) -> String {
             r.delta_e00,
             r.meeting_targets,
             marked_if(r.band_coverage >= 90.0, r.band_coverage, 1),
-            r.flagged
+            r.flagged,
+            match (fitted, r.response) {
+                (false, _) => String::new(),
+                (true, Some(e)) => marked(e, 1.0, 2),
+                (true, None) => "<td>given</td>".into(),
+            }
         );
     }
     h.push_str("</table>\n");
@@ -265,10 +293,16 @@ fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
 }
 
 /// The photographed evaluations' tables: family left out, then synthetic out-of-family.
-fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, noise: f64) -> String {
-    let percent = 100.0 * noise;
+fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, ph: &PhotographedParams) -> String {
+    let percent = 100.0 * ph.noise;
+    let stops: Vec<String> = ph.bracket_ev.iter().map(|ev| format!("{ev:+}")).collect();
+    let response = match &ph.response {
+        ResponseMode::Given(_) => "the sRGB curve given".to_string(),
+        mode => format!("the response fitted ({}; target ≤ 1% over codes 0.05–0.95)", response_label(mode)),
+    };
     let how = format!(
-        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise), calibrated with the sRGB curve given; errors under {evaluate}, targets ≤ 10% per channel, ≤ 1.5% and 95% band coverage ≥ 90%; flagged: residuals beyond the patches' noise (χ² at p < 10⁻³)"
+        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise, {} EV per lamp), calibrated with {response}; errors under {evaluate}, targets ≤ 10% per channel, ≤ 1.5% and 95% band coverage ≥ 90%; flagged: residuals beyond the patches' noise (χ² at p < 10⁻³)",
+        stops.join(", ")
     );
     let cameras = |rows: &[SummaryRow]| rows.first().map_or("0".into(), |r| r.meeting_targets.rsplit('/').next().unwrap_or("0").to_string());
     let kinds = "layered sensor, phone, machine vision with IR tail, peaks ±20 nm, secondary lobes";
@@ -285,7 +319,8 @@ impl Stage for CalibrationAccuracy {
         // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
         // 3: targets marked in the tables; the photographed evaluations.
         // 4: the 95 % band's coverage and the misfit flag.
-        4
+        // 5: photographed brackets and a fitted response.
+        5
     }
 
     fn params(&self) -> serde_json::Value {
@@ -304,7 +339,7 @@ impl Stage for CalibrationAccuracy {
             ctx.write_json("photographed_trials.json", &photographed)?;
             let (family, synthetic) = (summarise(&photographed.family_left_out), summarise(&photographed.out_of_family));
             ctx.write_json("report/calibration_accuracy_photographed.json", &serde_json::json!({"family_left_out": family, "out_of_family": synthetic}))?;
-            page += &html_photographed(&family, &synthetic, &self.params.evaluate.0, ph.noise);
+            page += &html_photographed(&family, &synthetic, &self.params.evaluate.0, ph);
         }
         std::fs::write(report.join("calibration_accuracy.html"), page).context("writing report/calibration_accuracy.html")?;
         // Mean curve error (mean of channels) against noise: one line per basis and lamp set.
@@ -343,7 +378,7 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let lamp_sets = s.lamp_sets.iter().map(|set| lamp_set(p, set)).collect::<anyhow::Result<Vec<_>>>()?;
     let evaluate = (s.evaluate.value.clone(), p.spectrum(&s.evaluate.value).map_err(located(&s.evaluate, "calibration_accuracy: evaluate"))?);
     let photographed = match &s.photographed {
-        Some(ph) => Some(PhotographedParams { noise: ph.noise, lamps: lamp_set(p, &ph.lamps)? }),
+        Some(ph) => Some(PhotographedParams { noise: ph.noise, lamps: lamp_set(p, &ph.lamps)?, bracket_ev: ph.bracket_ev.clone(), response: ph.response.mode() }),
         None => None,
     };
     let params = AccuracyParams {
@@ -379,6 +414,10 @@ mod tests {
         params.bases = vec![BasisKind::Boxes { n: 9 }, BasisKind::Prior { components: 1 }];
         params.noise = vec![0.005];
         assert_eq!(params.photographed.as_ref().map(|p| (p.noise, p.lamps.0.as_str())), Some((0.005, "A+D65")));
+        // The photographed evaluations through the whole calibration: the response fitted
+        // jointly from a 0/−2 EV bracket.
+        let ph = params.photographed.as_mut().unwrap();
+        (ph.bracket_ev, ph.response) = (vec![0.0, -2.0], ResponseMode::Joint { intervals: 8 });
         let dir = tempfile::tempdir().unwrap();
         let mut ctx = StageContext::new(Default::default(), dir.path().to_path_buf(), Progress::hidden());
         CalibrationAccuracy { params }.run(&mut ctx).unwrap();
@@ -397,6 +436,18 @@ mod tests {
         assert_eq!(html.matches("95 % band coverage").count(), 3, "{html}");
         assert!(rows.iter().all(|r| r.band_coverage > 0.0 && r.band_coverage <= 100.0 && r.flagged != "–"), "{rows:?}");
         assert!(photographed.out_of_family.iter().all(|t| t.errors.outside.is_some()));
+        // Every photographed calibration scored its fitted response, and the tables show it.
+        // The joint curve is as good as the basis's fit: where the camera is outside the
+        // basis the warp absorbs the misfit (measured up to 68 % with a one-component prior,
+        // 9 % for the IR-tail camera in nine boxes), and those fits are flagged; an
+        // unflagged one is within 1.5 % (measured ≤ 0.86 %, 6 of 18).
+        let all = || photographed.family_left_out.iter().chain(&photographed.out_of_family);
+        let responses: Vec<(f64, Option<bool>, &str, &str)> = all().filter_map(|t| Some((t.errors.response_rel?, t.errors.outside, t.camera.as_str(), t.basis.as_str()))).collect();
+        assert_eq!(responses.len(), all().count());
+        assert!(responses.iter().filter(|r| r.1 == Some(false)).count() >= 3, "{responses:?}");
+        assert!(responses.iter().all(|r| r.0 > 0.0 && (r.1 == Some(true) || r.0 < 0.015)), "{responses:?}");
+        assert_eq!(html.matches("<th>response % (codes 0.05–0.95)</th>").count(), 2, "{html}");
+        assert!(html.contains("+0, -2 EV per lamp") && html.contains("joint with the sensitivities, 8 spline intervals"), "{html}");
     }
 
     /// The measurement of issue 14, item 2 (about 90 s on two cores in the test
@@ -451,5 +502,12 @@ mod tests {
         assert_eq!(at.iter().map(|a| a.0).collect::<Vec<_>>(), [7, 8, 9, 9], "{at:?}");
         assert!(at[0].1.contains("noise.1 = -1") && at[1].1.contains("needs n ≤ 33"), "{at:?}");
         assert!(at.iter().any(|a| a.1.contains("tabulated over 450–650 nm")) && at.iter().any(|a| a.1.contains("lamp_sets.1 is empty")), "{at:?}");
+        // The photographed evaluations' exposures and response, where written.
+        let yaml = "version: 1\nspectra:\n  D65: {cie: D65}\ncalibration_accuracy:\n  cameras: ../data/cameras\n  noise: [0]\n  bases: [{boxes: {n: 9}}]\n  lamp_sets: [[D65]]\n  evaluate: D65\n  photographed:\n    lamps: [D65]\n    bracket_ev: [0, -40]\n    response: {joint: {intervals: 1}}\n";
+        let d = crate::stages::calibrate::tests::check_yaml(yaml);
+        let at: Vec<(u64, &str)> = d.iter().map(|d| (d.line, d.message.as_str())).collect();
+        assert!(at.len() == 2 && at[0].0 == 12 && at[0].1.contains("bracket_ev.1 = -40") && at[1].0 == 13 && at[1].1.contains("must be 2 … 16"), "{at:?}");
+        let d = crate::stages::calibrate::tests::check_yaml(&yaml.replace("bracket_ev: [0, -40]", "bracket_ev: [0]").replace("{joint: {intervals: 1}}", "{bracket: {}}"));
+        assert!(d.len() == 1 && d[0].line == 13 && d[0].message.contains("two exposures per lamp at least"), "{d:?}");
     }
 }
