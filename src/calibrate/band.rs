@@ -19,6 +19,28 @@
 //! wide where the chart does not pin the curve down instead of pretending the regulariser's
 //! guess is measured.
 //!
+//! **The prior's components past those fitted.** A PCA prior (and the prior plus a
+//! residual) fits the mean and k components, but the training cameras also spread along the
+//! components it leaves out: their sample covariance is Σ_j σ_j² p_j p_jᵀ over every j
+//! (Jiang et al. 2013's prior is that Gaussian; keeping k components sets the rest to their
+//! mean, zero). The band's model puts them back as T z, z ~ N(0, I), T the columns
+//! |b₀| σ_j p_j for j > k (b₀ the mean's weight, the curve's scale, since the training curves
+//! are unit-norm; [`super::basis::Basis::spread`]), so the posterior covariance of (b, z) is
+//!
+//! ```text
+//! σ² [ M        Aᵀ A_T          ]⁺          A_T = G T,   curve covariance
+//!    [ A_TᵀA    A_TᵀA_T + σ² I  ]      ,    [F T] Cov [F T]ᵀ.
+//! ```
+//!
+//! The chart's smooth reflectances barely see those components (fine structure at 10–20
+//! nm), so their posterior is close to their prior and the band keeps the width the training
+//! set says a camera has there; the curve stays the fit's (z's posterior mean is the part of
+//! the fit's residual along A_T, within the noise on these photographs). Without them, on
+//! the photographed evaluation with each camera's family left out, the band of the prior
+//! plus a residual was 0.3–1 % of the peak wide where the fit missed by 2–4 %, and the truth
+//! left it by up to 20 posterior sd with alternating signs every 10–40 nm (measured:
+//! coverage 84.2 %; with them 90.4 %).
+//!
 //! Why not a bootstrap over patches and noise: the posterior costs one k × k inverse per
 //! channel, a bootstrap B refits (each a quadratic program, with cross-validation inside
 //! for the fine basis) in the evaluation that is already the longest stage; and a bootstrap
@@ -94,5 +116,39 @@ mod tests {
         }
         let (honest, narrow) = (honest / n, narrow / n);
         assert!(honest >= 0.9 && narrow < 0.9, "coverage {honest}, with a quarter of the width {narrow}");
+    }
+
+    /// Issue 14, item 4 for the prior plus a 10 nm residual: the six synthetic out-of-family
+    /// cameras photographed as `calibration_accuracy` does it (8-bit sRGB, 0.5 % noise, A +
+    /// D65, the stage's seeds 1 000 040 …, the prior trained on every measured camera) and
+    /// fitted with cross-validated residual weight. The true curve (scaled onto the fit) lies
+    /// inside the 95 % band at ≥ 90 % of the wavelengths on average (measured 90.4 %; 87.4 %
+    /// before the band counted the prior's components past the two fitted). A band with
+    /// two thirds of the width (an under-stated σ, the planted bug) misses the target.
+    #[test]
+    fn the_prior_residual_band_covers_the_truth_on_the_synthetic_cameras() {
+        use crate::calibrate::accuracy::scaled_onto;
+        use crate::calibrate::basis::BasisKind;
+        use crate::calibrate::grid::Grid;
+        use crate::calibrate::sensitivity_fit::Smoothness;
+        use crate::calibrate::{synthetic_cameras, testdata};
+        let grid = Grid::new(400.0, 720.0, 10.0).unwrap();
+        let training = testdata::measured();
+        let (mut honest, mut narrow, mut n) = (0.0, 0.0, 0.0);
+        // The stage's seed of synthetic camera j: 1 000 000 + (number of measured cameras) + j.
+        for (j, (_, cam)) in synthetic_cameras::cameras().into_iter().enumerate() {
+            let seed = 1_000_000 + (training.len() + j) as u64;
+            let cal = testdata::photographed(&cam, &training, seed, BasisKind::PriorResidual { components: 2, step_nm: 10.0 }, Smoothness::CrossValidated);
+            for (c, ch) in cal.fit.channels.iter().enumerate() {
+                let truth = scaled_onto(&grid.sample(&cam.channels[c]), &ch.curve);
+                let under: Vec<f64> = ch.uncertainty.iter().map(|s| s * 2.0 / 3.0).collect();
+                honest += ch.band.coverage(&truth);
+                narrow += Band::new(&ch.curve, &under).coverage(&truth);
+                n += 1.0;
+            }
+        }
+        let (honest, narrow) = (honest / n, narrow / n);
+        eprintln!("prior + residual: band coverage {honest:.3}, with two thirds of the width {narrow:.3}");
+        assert!(honest >= 0.9 && narrow < 0.9, "coverage {honest}, with two thirds of the width {narrow}");
     }
 }

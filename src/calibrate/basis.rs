@@ -88,6 +88,11 @@ pub struct Basis {
     /// prior plus a residual, the residual's smoothness and amplitude only (module header).
     /// `None`: the fit uses smoothness, ‖D₂ F b‖².
     pub penalty: Option<[DMatrix<f64>; 3]>,
+    /// For the prior (with or without a residual), per channel, the training cameras'
+    /// spread beyond the components kept: columns σ_j p_j (n_λ × t) for every principal
+    /// component j past `components`, in units of a unit-norm curve. The fit leaves them
+    /// out; the band counts them as the prior's variance ([`super::band`]).
+    pub spread: Option<[DMatrix<f64>; 3]>,
 }
 
 impl Basis {
@@ -98,12 +103,12 @@ impl Basis {
         let (l0, l1) = grid.range();
         let one = |f: DMatrix<f64>| [f.clone(), f.clone(), f];
         if let BasisKind::Prior { components } = *kind {
-            let (matrices, penalty) = prior(grid, training, components)?;
-            return Ok(Basis { kind: kind.clone(), matrices, penalty: Some(penalty) });
+            let (matrices, penalty, spread) = prior(grid, training, components)?;
+            return Ok(Basis { kind: kind.clone(), matrices, penalty: Some(penalty), spread: Some(spread) });
         }
         if let BasisKind::PriorResidual { components, step_nm } = *kind {
-            let (matrices, penalty) = prior_residual(grid, training, components, step_nm)?;
-            return Ok(Basis { kind: kind.clone(), matrices, penalty: Some(penalty) });
+            let (matrices, penalty, spread) = prior_residual(grid, training, components, step_nm)?;
+            return Ok(Basis { kind: kind.clone(), matrices, penalty: Some(penalty), spread: Some(spread) });
         }
         let matrices = match *kind {
             BasisKind::Boxes { n } => {
@@ -135,7 +140,7 @@ impl Basis {
             BasisKind::Fine { step_nm } => one(hats(grid, step_nm, "fine")?),
             BasisKind::Prior { .. } | BasisKind::PriorResidual { .. } => unreachable!("returned above"),
         };
-        Ok(Basis { kind: kind.clone(), matrices, penalty: None })
+        Ok(Basis { kind: kind.clone(), matrices, penalty: None, spread: None })
     }
 
     /// Number of coefficients per channel.
@@ -181,7 +186,7 @@ pub fn second_difference(n: usize) -> DMatrix<f64> {
 /// penalty [0 | D₂ H ; 0 | √α H] (module header): the mean and components free, the
 /// residual held by smoothness and amplitude.
 fn prior_residual(grid: &Grid, training: &[Sensitivities], components: usize, step_nm: f64) -> anyhow::Result<Prior> {
-    let (means, _) = prior(grid, training, components)?;
+    let (means, _, spread) = prior(grid, training, components)?;
     let h = hats(grid, step_nm, "prior_residual")?;
     let (l0, l1) = grid.range();
     let alpha = (std::f64::consts::TAU * grid.step() / (l1 - l0)).powi(4);
@@ -196,20 +201,21 @@ fn prior_residual(grid: &Grid, training: &[Sensitivities], components: usize, st
         full.view_mut((0, k), (n, m)).copy_from(&h);
         full
     };
-    Ok((means.each_ref().map(channel), [penalty.clone(), penalty.clone(), penalty]))
+    Ok((means.each_ref().map(channel), [penalty.clone(), penalty.clone(), penalty], spread))
 }
 
 /// Mean and principal components of the training cameras, per channel, as columns
-/// `[mean, pc_1, …, pc_k]`, and the penalty diag(0, 1/σ_1, …, 1/σ_k). The mean column
-/// carries the overall scale, so the expansion stays linear in its coefficients.
-type Prior = ([DMatrix<f64>; 3], [DMatrix<f64>; 3]);
+/// `[mean, pc_1, …, pc_k]`, the penalty diag(0, 1/σ_1, …, 1/σ_k), and the spread beyond
+/// them, columns σ_j p_j for j > k ([`Basis::spread`]). The mean column carries the overall
+/// scale, so the expansion stays linear in its coefficients.
+type Prior = ([DMatrix<f64>; 3], [DMatrix<f64>; 3], [DMatrix<f64>; 3]);
 fn prior(grid: &Grid, training: &[Sensitivities], components: usize) -> anyhow::Result<Prior> {
     anyhow::ensure!(
         training.len() > components,
         "`prior: {{components: {components}}}` needs more than {components} training cameras, got {}",
         training.len()
     );
-    let channel = |c: usize| -> anyhow::Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let channel = |c: usize| -> anyhow::Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
         // Columns: one unit-norm curve per camera.
         let mut curves = DMatrix::zeros(grid.len(), training.len());
         for (k, cam) in training.iter().enumerate() {
@@ -229,16 +235,19 @@ fn prior(grid: &Grid, training: &[Sensitivities], components: usize) -> anyhow::
         let mut penalty = DMatrix::zeros(components + 1, components + 1);
         f.set_column(0, &mean);
         let dof = (training.len() - 1).max(1) as f64;
+        // σ_j = s_j / √(n − 1), the training cameras' spread along component j.
+        let sigma = |k: usize| svd.singular_values[k] / dof.sqrt();
         for (j, &k) in order.iter().take(components).enumerate() {
             f.set_column(j + 1, &u.column(k));
-            // σ_j = s_j / √(n − 1); a zero spread (fewer distinct cameras) pins the weight.
-            let sigma = svd.singular_values[k] / dof.sqrt();
-            penalty[(j + 1, j + 1)] = 1.0 / sigma.max(1e-12);
+            // A zero spread (fewer distinct cameras) pins the weight.
+            penalty[(j + 1, j + 1)] = 1.0 / sigma(k).max(1e-12);
         }
-        Ok((f, penalty))
+        let rest = &order[components.min(order.len())..];
+        let spread = DMatrix::from_fn(grid.len(), rest.len(), |i, j| sigma(rest[j]) * u[(i, rest[j])]);
+        Ok((f, penalty, spread))
     };
     let (r, g, b) = (channel(0)?, channel(1)?, channel(2)?);
-    Ok(([r.0, g.0, b.0], [r.1, g.1, b.1]))
+    Ok(([r.0, g.0, b.0], [r.1, g.1, b.1], [r.2, g.2, b.2]))
 }
 
 #[cfg(test)]

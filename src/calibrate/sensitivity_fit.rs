@@ -124,7 +124,7 @@ pub fn fit(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation],
         anyhow::ensure!(obs.lamp.len() == grid.len(), "photograph {o}: lamp not sampled on the calibration grid");
         anyhow::ensure!(obs.exposure > 0.0 && obs.exposure.is_finite(), "photograph {o}: exposure must be positive, got {}", obs.exposure);
     }
-    let channel = |c: usize| fit_channel(grid, reflectances, observations, &basis.matrices[c], &penalty(grid, basis, c), c, smoothness);
+    let channel = |c: usize| fit_channel(grid, reflectances, observations, &basis.matrices[c], &penalty(grid, basis, c), basis.spread.as_ref().map(|s| &s[c]), c, smoothness);
     Ok(SensitivityFit { channels: [channel(0)?, channel(1)?, channel(2)?] })
 }
 
@@ -155,7 +155,8 @@ pub(super) fn design(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Obs
 
 const CHANNEL: [&str; 3] = ["red", "green", "blue"];
 
-fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], f: &DMatrix<f64>, l: &DMatrix<f64>, c: usize, smoothness: &Smoothness) -> anyhow::Result<ChannelFit> {
+#[allow(clippy::too_many_arguments)]
+fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], f: &DMatrix<f64>, l: &DMatrix<f64>, spread: Option<&DMatrix<f64>>, c: usize, smoothness: &Smoothness) -> anyhow::Result<ChannelFit> {
     let (rows, g, rho) = design(grid, reflectances, observations, c);
     let k = f.ncols();
     let regularised = !matches!(smoothness, Smoothness::None | Smoothness::Fixed { tau: 0.0 });
@@ -259,7 +260,27 @@ fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observati
     let hat_trace = (&a * &m_inv * a.transpose()).trace();
     let rss: f64 = residuals.iter().map(|r| r * r).sum();
     let sigma2 = rss / (rows.len() as f64 - hat_trace).max(1.0);
-    let curve_cov = f * (m_inv * sigma2) * f.transpose();
+    let curve_cov = match spread {
+        None => f * (m_inv * sigma2) * f.transpose(),
+        Some(t) => {
+            // The prior's components past those fitted, T z with z ~ N(0, I) and T = |b₀| S
+            // (S the unit-norm spread, b₀ the mean's weight: the curve's scale), join b in
+            // the posterior (band.rs): precision [M, AᵀA_T; A_Tᵀ A, A_TᵀA_T + σ² I] / σ².
+            let t = t * b[0].abs();
+            let a_t = (&g * &t) / scale;
+            let (q, r) = (k, t.ncols());
+            let mut precision = DMatrix::zeros(q + r, q + r);
+            precision.view_mut((0, 0), (q, q)).copy_from(&(&ata + mu * &ltl));
+            precision.view_mut((0, q), (q, r)).copy_from(&(a.transpose() * &a_t));
+            precision.view_mut((q, 0), (r, q)).copy_from(&(a_t.transpose() * &a));
+            precision.view_mut((q, q), (r, r)).copy_from(&(a_t.transpose() * &a_t + DMatrix::identity(r, r) * sigma2));
+            let cov = precision.pseudo_inverse(1e-12 * smax * smax).map_err(|e| anyhow::anyhow!("{e}"))? * sigma2;
+            let mut curves = DMatrix::zeros(f.nrows(), q + r);
+            curves.view_mut((0, 0), (f.nrows(), q)).copy_from(f);
+            curves.view_mut((0, q), (f.nrows(), r)).copy_from(&t);
+            &curves * cov * curves.transpose()
+        }
+    };
     let uncertainty: Vec<f64> = (0..f.nrows()).map(|i| curve_cov[(i, i)].max(0.0).sqrt()).collect();
     let mean: Vec<f64> = (f * &b).iter().copied().collect();
     let band = Band::new(&mean, &uncertainty);

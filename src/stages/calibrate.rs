@@ -104,7 +104,8 @@ impl Stage for Calibrate {
         // 6: the 95 % band (curve plot, `fit.json`), the misfit test and its flag.
         // 7: `auto` has the prior plus a residual among its candidates and settles ties by
         // the one-standard-error rule (its table shows the errors and complexities).
-        7
+        // 8: a prior's band counts the training spread past the components fitted.
+        8
     }
 
     fn params(&self) -> serde_json::Value {

@@ -285,7 +285,8 @@ impl Stage for CalibrationAccuracy {
         // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
         // 3: targets marked in the tables; the photographed evaluations.
         // 4: the 95 % band's coverage and the misfit flag.
-        4
+        // 5: a prior's band counts the training spread past the components fitted.
+        5
     }
 
     fn params(&self) -> serde_json::Value {
