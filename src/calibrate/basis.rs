@@ -26,7 +26,9 @@
 //! sinusoid of the grid's whole range costs: wiggles are held by the smoothness, offsets and
 //! slopes by the amplitude, none is free. The curve's prior covariance is then the PCA part
 //! (flat along the mean and the components, which the chart determines: the `prior` basis
-//! is fitted without a penalty too) plus (σ²/μ) H (Hᵀ(D₂ᵀD₂ + αI)H)⁻¹ Hᵀ for the residual.
+//! is fitted without a penalty too) plus (σ²/μ) H (Hᵀ(D₂ᵀD₂ + αI)H)⁻¹ Hᵀ for the residual,
+//! and, in the band only, the training cameras' spread along the components left out
+//! ([`Basis::spread`], [`super::band`]).
 //! The residual's weight μ is chosen like the fine basis's, by cross-validation with the
 //! floor the noise sets ([`super::smoothness_floor`]; the floor bounds a curve's roughness,
 //! and the residual is a camera minus a smooth mean, so no rougher). As μ → ∞ the residual

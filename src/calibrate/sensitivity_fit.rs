@@ -124,7 +124,7 @@ pub fn fit(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation],
         anyhow::ensure!(obs.lamp.len() == grid.len(), "photograph {o}: lamp not sampled on the calibration grid");
         anyhow::ensure!(obs.exposure > 0.0 && obs.exposure.is_finite(), "photograph {o}: exposure must be positive, got {}", obs.exposure);
     }
-    let channel = |c: usize| fit_channel(grid, reflectances, observations, &basis.matrices[c], &penalty(grid, basis, c), basis.spread.as_ref().map(|s| &s[c]), c, smoothness);
+    let channel = |c: usize| fit_channel(grid, reflectances, observations, basis, c, smoothness);
     Ok(SensitivityFit { channels: [channel(0)?, channel(1)?, channel(2)?] })
 }
 
@@ -155,8 +155,8 @@ pub(super) fn design(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Obs
 
 const CHANNEL: [&str; 3] = ["red", "green", "blue"];
 
-#[allow(clippy::too_many_arguments)]
-fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], f: &DMatrix<f64>, l: &DMatrix<f64>, spread: Option<&DMatrix<f64>>, c: usize, smoothness: &Smoothness) -> anyhow::Result<ChannelFit> {
+fn fit_channel(grid: &Grid, reflectances: &[Vec<f64>], observations: &[Observation], basis: &Basis, c: usize, smoothness: &Smoothness) -> anyhow::Result<ChannelFit> {
+    let (f, l, spread) = (&basis.matrices[c], &penalty(grid, basis, c), basis.spread.as_ref().map(|s| &s[c]));
     let (rows, g, rho) = design(grid, reflectances, observations, c);
     let k = f.ncols();
     let regularised = !matches!(smoothness, Smoothness::None | Smoothness::Fixed { tau: 0.0 });

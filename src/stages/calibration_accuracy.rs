@@ -406,11 +406,12 @@ mod tests {
     /// `data/cameras/`, and the six synthetic out-of-family cameras; 8-bit sRGB, 0.5 %
     /// noise, A + D65, errors under D65) for the prior, the prior plus a 10 nm residual and
     /// the other bases. The tables are printed. Measured (mean curve error R/G/B, prediction,
-    /// band coverage): family left out, prior 19.3/11.2/8.6 %, 1.58 %, 20 %; prior +
-    /// residual 5.6/2.7/5.8 %, 0.15 %, 84 %. Out of family, prior 42.4/35.5/37.4 %, 10.6 %,
-    /// 45 %; prior + residual 19.6/16.8/25.8 %, 0.42 %, 87 %. The residual must keep beating
-    /// the prior on both sets, with prediction ≤ 1.5 % and coverage ≥ 80 % (the 90 % target
-    /// is missed: the band is too narrow on these photographs).
+    /// band coverage): family left out, prior 19.3/11.2/8.6 %, 1.58 %, 55 %; prior +
+    /// residual 5.6/2.7/5.8 %, 0.15 %, 90.4 %. Out of family, prior 42.4/35.5/37.4 %,
+    /// 10.6 %, 54 %; prior + residual 19.6/16.8/25.8 %, 0.42 %, 90.4 % (84 % and 87 % before
+    /// the band counted the prior's components past those fitted, [`crate::calibrate::band`]).
+    /// The residual must keep beating the prior on both sets, with prediction ≤ 1.5 % and
+    /// coverage ≥ 90 % (the target).
     #[test]
     #[ignore = "a 90-second measurement; run with --ignored"]
     fn prior_residual_on_both_photographed_evaluations() {
@@ -440,7 +441,7 @@ mod tests {
         let mean = |r: &SummaryRow| (r.curve_r + r.curve_g + r.curve_b) / 3.0;
         for rows in [&family, &synthetic] {
             let (prior, residual) = (&rows[2], &rows[4]);
-            assert!(mean(residual) < mean(prior) && residual.prediction <= 1.5 && residual.band_coverage >= 80.0, "{prior:?} {residual:?}");
+            assert!(mean(residual) < mean(prior) && residual.prediction <= 1.5 && residual.band_coverage >= 90.0, "{prior:?} {residual:?}");
         }
     }
 
