@@ -350,6 +350,32 @@ mod tests {
         );
     }
 
+    /// The components kept (scaled by their spread σ_j) and the spread past them together
+    /// give back the training cameras' sample covariance of unit-norm curves, so the band's
+    /// prior is the training set's, with nothing dropped and nothing counted twice.
+    #[test]
+    fn the_components_and_the_spread_past_them_make_the_training_covariance() {
+        let g = Grid::new(400.0, 720.0, 10.0).unwrap();
+        let training = testdata::measured();
+        let basis = Basis::new(&BasisKind::PriorResidual { components: 2, step_nm: 10.0 }, &g, &training).unwrap();
+        let penalty = prior(&g, &training, 2).unwrap().1;
+        for c in 0..3 {
+            let curves = DMatrix::from_fn(g.len(), training.len(), |i, k| {
+                let v = g.sample(&training[k].channels[c]);
+                v[i] / v.iter().map(|x| x * x).sum::<f64>().sqrt()
+            });
+            let mean = curves.column_mean();
+            let centred = DMatrix::from_fn(g.len(), training.len(), |i, k| curves[(i, k)] - mean[i]);
+            let covariance = &centred * centred.transpose() / (training.len() - 1) as f64;
+            let kept = DMatrix::from_fn(g.len(), 2, |i, j| basis.matrices[c][(i, j + 1)] / penalty[c][(j + 1, j + 1)]);
+            let spread = &basis.spread.as_ref().unwrap()[c];
+            let rebuilt = &kept * kept.transpose() + spread * spread.transpose();
+            assert_eq!(spread.ncols() + 2, training.len().min(g.len()));
+            let error = (&rebuilt - &covariance).norm() / covariance.norm();
+            assert!(error < 1e-9, "channel {c}: relative difference {error}");
+        }
+    }
+
     #[test]
     fn bad_sizes_are_errors() {
         let g = grid();
