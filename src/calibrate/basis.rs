@@ -359,7 +359,7 @@ mod tests {
         let training = testdata::measured();
         let basis = Basis::new(&BasisKind::PriorResidual { components: 2, step_nm: 10.0 }, &g, &training).unwrap();
         let penalty = prior(&g, &training, 2).unwrap().1;
-        for c in 0..3 {
+        for (c, penalty) in penalty.iter().enumerate() {
             let curves = DMatrix::from_fn(g.len(), training.len(), |i, k| {
                 let v = g.sample(&training[k].channels[c]);
                 v[i] / v.iter().map(|x| x * x).sum::<f64>().sqrt()
@@ -367,7 +367,7 @@ mod tests {
             let mean = curves.column_mean();
             let centred = DMatrix::from_fn(g.len(), training.len(), |i, k| curves[(i, k)] - mean[i]);
             let covariance = &centred * centred.transpose() / (training.len() - 1) as f64;
-            let kept = DMatrix::from_fn(g.len(), 2, |i, j| basis.matrices[c][(i, j + 1)] / penalty[c][(j + 1, j + 1)]);
+            let kept = DMatrix::from_fn(g.len(), 2, |i, j| basis.matrices[c][(i, j + 1)] / penalty[(j + 1, j + 1)]);
             let spread = &basis.spread.as_ref().unwrap()[c];
             let rebuilt = &kept * kept.transpose() + spread * spread.transpose();
             assert_eq!(spread.ncols() + 2, training.len().min(g.len()));
