@@ -484,8 +484,8 @@ mod tests {
         for (what, rows) in [("family left out", &family), ("out of family", &synthetic)] {
             for r in rows.iter() {
                 eprintln!(
-                    "{what}: {}: curves {:.1}/{:.1}/{:.1} %, prediction {:.2} %, ΔE00 {:.2}, meeting {}, band coverage {:.1} %, flagged {}",
-                    r.basis, r.curve_r, r.curve_g, r.curve_b, r.prediction, r.delta_e00, r.meeting_targets, r.band_coverage, r.flagged
+                    "{what}: {}: curves {:.1}/{:.1}/{:.1} %, prediction {:.2} %, ΔE00 {:.2}, meeting {}, band coverage {:.1} %, flagged {}, response {:?} %",
+                    r.basis, r.curve_r, r.curve_g, r.curve_b, r.prediction, r.delta_e00, r.meeting_targets, r.band_coverage, r.flagged, r.response
                 );
             }
         }
