@@ -26,7 +26,10 @@ calibration_accuracy:
   # perspective, 0.5% shot noise) under A and D65 and calibrated, with its family (same
   # maker, or curves within 5%) left out of the prior; and six synthetic cameras unlike any
   # measured one (layered sensor, phone, machine vision with an IR tail, peaks ±20 nm,
-  # secondary lobes).
+  # secondary lobes). Each is fitted on the solve grid and again on 380–780 nm (where the
+  # tables of A, D65 and the cameras end), curve errors over 400–720 nm either way: a camera
+  # with light beyond the grid cannot be recovered on it (calibrate::accuracy).
   photographed:
     noise: 0.005
     lamps: [A, D65]
+    wider_grids: [[380, 780, 10]]

@@ -16,6 +16,16 @@
 //! calibration on those images, patch location and trimmed means included. The images stay
 //! in memory (what writing and reading the PNGs would give), so a study of fifty cameras
 //! writes no files.
+//!
+//! **The solve grid must cover the signal.** A photograph integrates over every wavelength
+//! the camera, the lamp and the chart share, not over the solve grid: a camera whose curves
+//! reach beyond the grid puts light into the patch values that no curve on the grid can
+//! explain, and the fit bends the in-grid curve to account for it. The synthetic
+//! machine-vision camera takes 29/33/45 % (R/G/B) of its white-patch signal under A from
+//! above 720 nm; fitted on 400–720 nm even to exact, noise-free patch values its curves are
+//! 77/71/67 % off at the best τ, fitted on 380–780 nm (where the tables of A, D65 and the
+//! cameras end) 1.0/0.4/1.0 %. So the curve error is measured over an evaluation range
+//! (`curve_range` of [`errors`]) that may be narrower than the grid fitted on.
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -96,13 +106,22 @@ pub fn run(trial: &Trial, grid: &Grid, basis: &Basis, smoothness: &Smoothness, e
         })
         .collect();
     let fit = sensitivity_fit::fit(grid, &chart, &observations, basis, smoothness)?;
-    errors(trial.truth, &fit, grid, trial.reflectances, eval)
+    errors(trial.truth, &fit, grid, trial.reflectances, eval, grid.range())
 }
 
-/// The errors of a fit against `truth` under `eval`.
-pub fn errors(truth: &Sensitivities, fit: &SensitivityFit, grid: &Grid, reflectances: &[Spectrum], eval: &Spectrum) -> anyhow::Result<Errors> {
-    let curve_rel_rmse = std::array::from_fn(|c| scaled_rel_error(&fit.channels[c].curve, &grid.sample(&truth.channels[c])));
-    let band_coverage = std::array::from_fn(|c| fit.channels[c].band.coverage(&scaled_onto(&grid.sample(&truth.channels[c]), &fit.channels[c].curve)));
+/// The errors of a fit on `grid` against `truth` under `eval`; the curve error and the
+/// band's coverage over the grid's samples in `curve_range` (nm, inclusive; see the module
+/// header), the prediction over the whole grid.
+pub fn errors(truth: &Sensitivities, fit: &SensitivityFit, grid: &Grid, reflectances: &[Spectrum], eval: &Spectrum, curve_range: (f64, f64)) -> anyhow::Result<Errors> {
+    let inside: Vec<usize> = (0..grid.len()).filter(|&i| (curve_range.0 - 1e-9..=curve_range.1 + 1e-9).contains(&grid.wavelengths()[i])).collect();
+    anyhow::ensure!(!inside.is_empty(), "no wavelength of the {}–{} nm solve grid lies in the curve range {}–{} nm", grid.range().0, grid.range().1, curve_range.0, curve_range.1);
+    let pick = |v: &[f64]| inside.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let curve_rel_rmse = std::array::from_fn(|c| scaled_rel_error(&pick(&fit.channels[c].curve), &pick(&grid.sample(&truth.channels[c]))));
+    let band_coverage = std::array::from_fn(|c| {
+        let ch = &fit.channels[c];
+        let band = super::band::Band { lower: pick(&ch.band.lower), upper: pick(&ch.band.upper) };
+        band.coverage(&scaled_onto(&pick(&grid.sample(&truth.channels[c])), &pick(&ch.curve)))
+    });
     let outside = super::misfit::test(fit).map(|m| m.outside);
     let curve = |c: usize| grid.to_spectrum(fit.channels[c].curve.clone());
     let recovered = Sensitivities { channels: [curve(0)?, curve(1)?, curve(2)?] };
@@ -149,14 +168,14 @@ pub fn photographs_through(trial: &Trial, response: &ResponseCurve) -> anyhow::R
 
 /// One trial through photographs ([`photographs`]) and the whole calibration with each of
 /// `settings` (whose chart must be the trial's) on the same photographs, against the truth
-/// under `eval`.
-pub fn run_photographed(trial: &Trial, settings: &[Settings], eval: &Spectrum) -> anyhow::Result<Vec<Errors>> {
+/// under `eval`, curves compared over `curve_range` ([`errors`]).
+pub fn run_photographed(trial: &Trial, settings: &[Settings], eval: &Spectrum, curve_range: (f64, f64)) -> anyhow::Result<Vec<Errors>> {
     let (inputs, images) = photographs(trial)?;
     settings
         .iter()
         .map(|s| {
             let cal = calibrate_images(&inputs, images.clone(), s)?;
-            errors(trial.truth, &cal.fit, &s.grid, trial.reflectances, eval)
+            errors(trial.truth, &cal.fit, &s.grid, trial.reflectances, eval, curve_range)
         })
         .collect()
 }
@@ -227,9 +246,21 @@ pub fn default_smoothness(kind: &BasisKind) -> Smoothness {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calibrate::cameras;
+    use crate::calibrate::calibration::ResponseMode;
+    use crate::calibrate::{cameras, synthetic_cameras};
     use crate::spectrum::{ChartSet, cie};
+    use rayon::prelude::*;
     use std::path::Path;
+
+    /// Exact patch values of `trial` (no noise), for a fit on `grid`.
+    fn observe(trial: &Trial, grid: &Grid) -> Vec<Observation> {
+        let valid = vec![[true; 3]; trial.reflectances.len()];
+        trial.lamps.iter().map(|lamp| Observation { lamp: grid.sample(lamp), exposure: 1.0, rgb: synth::signals(trial.truth, lamp, trial.reflectances, 1.0), valid: valid.clone(), noise: None }).collect()
+    }
+
+    fn sampled(chart: &[Spectrum], grid: &Grid) -> Vec<Vec<f64>> {
+        chart.iter().map(|r| grid.sample(r)).collect()
+    }
 
     #[test]
     fn metrics_are_zero_for_a_perfect_fit_and_scale_free() {
@@ -239,6 +270,68 @@ mod tests {
         let w = [[1.0, 2.0, 3.0], [0.5, 0.1, 0.2]];
         let (rel, ang) = prediction_errors(&w, &w.map(|v| v.map(|x| 3.0 * x)));
         assert!(rel < 1e-12 && ang < 1e-6);
+    }
+
+    /// The module header's finding: the synthetic machine-vision camera (light above
+    /// 720 nm) from exact, noise-free patch values under A and D65, fine 10 nm basis at
+    /// τ = 10⁻³ (the best of a half-decade scan on 380–780 nm), curves compared over
+    /// 400–720 nm. Fitted on 400–720 nm the data are inconsistent with every curve on the
+    /// grid (measured 89/86/85 %); fitted on 380–780 nm, 1.1/0.7/1.0 %.
+    #[test]
+    fn a_camera_with_light_beyond_the_grid_needs_a_grid_that_reaches_it() {
+        let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();
+        let lamps = [cie::illuminant("A").unwrap(), cie::illuminant("D65").unwrap()];
+        let (_, truth) = synthetic_cameras::cameras().into_iter().find(|(n, _)| n.starts_with("machine vision")).unwrap();
+        let trial = Trial { truth: &truth, lamps: &lamps, reflectances: &chart, noise: 0.0, seed: 0 };
+        let error = |first: f64, last: f64| {
+            let grid = Grid::new(first, last, 10.0).unwrap();
+            let basis = Basis::new(&BasisKind::Fine { step_nm: 10.0 }, &grid, &[]).unwrap();
+            let observations = observe(&trial, &grid);
+            let fit = sensitivity_fit::fit(&grid, &sampled(&chart, &grid), &observations, &basis, &Smoothness::Fixed { tau: 1e-3 }).unwrap();
+            errors(&truth, &fit, &grid, &chart, &lamps[1], (400.0, 720.0)).unwrap().curve_rel_rmse
+        };
+        let (narrow, wide) = (error(400.0, 720.0), error(380.0, 780.0));
+        assert!(narrow.iter().all(|&e| e > 0.5), "400–720 nm: {narrow:?}");
+        assert!(wide.iter().all(|&e| e < 0.03), "380–780 nm: {wide:?}");
+    }
+
+    /// The design that meets issue 14's targets on the six synthetic out-of-family cameras
+    /// (`calibration_accuracy`'s photographed evaluation: 8-bit sRGB photos under A and D65,
+    /// 0.5 % noise, the same seeds): the fine 10 nm basis with cross-validated smoothness
+    /// fitted on 380–780 nm, curves compared over 400–720 nm. Measured mean curve error
+    /// R/G/B 5.2/1.4/5.7 %, prediction 0.17 % (fitted on 400–720 nm: 19.5/15.7/26.8 %,
+    /// 0.42 %). Asserted: the targets (≤ 10 % per channel, ≤ 1.5 %) on 380–780 nm, and
+    /// missed on 400–720 nm. About 20 s of fits in the debug build.
+    #[test]
+    fn fitting_on_380_to_780_nm_meets_the_targets_on_the_synthetic_cameras() {
+        let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();
+        let lamps = [cie::illuminant("A").unwrap(), cie::illuminant("D65").unwrap()];
+        let cameras = synthetic_cameras::cameras();
+        let settings = |first: f64, last: f64| Settings {
+            grid: Grid::new(first, last, 10.0).unwrap(),
+            basis: BasisKind::Fine { step_nm: 10.0 },
+            smoothness: Smoothness::CrossValidated,
+            response: ResponseMode::Given(ResponseCurve::Srgb),
+            reflectances: chart.clone(),
+            training: Vec::new(),
+            candidates: Vec::new(),
+            illumination: Default::default(),
+        };
+        let both = [settings(400.0, 720.0), settings(380.0, 780.0)];
+        let per_camera: Vec<Vec<Errors>> = cameras
+            .par_iter()
+            .enumerate()
+            .map(|(k, (_, truth))| {
+                // The stage's seeds: the synthetic cameras follow the 40 of `data/cameras/`.
+                let trial = Trial { truth, lamps: &lamps, reflectances: &chart, noise: 0.005, seed: 1_000_040 + k as u64 };
+                run_photographed(&trial, &both, &lamps[1], (400.0, 720.0)).unwrap()
+            })
+            .collect();
+        let mean = |s: usize, f: &dyn Fn(&Errors) -> f64| per_camera.iter().map(|e| f(&e[s])).sum::<f64>() / cameras.len() as f64;
+        let summary = |s: usize| ([0, 1, 2].map(|c| mean(s, &|e| e.curve_rel_rmse[c])), mean(s, &|e| e.prediction_rel));
+        let ((narrow, _), (wide, prediction)) = (summary(0), summary(1));
+        assert!(wide.iter().all(|&e| e <= 0.10) && prediction <= 0.015, "380–780 nm: curves {wide:?}, prediction {prediction}");
+        assert!(narrow.iter().any(|&e| e > 0.10), "400–720 nm: curves {narrow:?}");
     }
 
     /// Leave-one-camera-out on a fixed subset (every eighth camera): the prior basis (mean

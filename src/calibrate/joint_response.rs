@@ -242,7 +242,7 @@ mod tests {
     /// The mean relative RGB error under D65 of the camera a calibration recovered.
     fn prediction(truth: &Sensitivities, cal: &Calibration) -> f64 {
         let grid = Grid::new(400.0, 720.0, 10.0).unwrap();
-        accuracy::errors(truth, &cal.fit, &grid, &chart(), &cie::illuminant("D65").unwrap()).unwrap().prediction_rel
+        accuracy::errors(truth, &cal.fit, &grid, &chart(), &cie::illuminant("D65").unwrap(), grid.range()).unwrap().prediction_rel
     }
 
     const GREYS: ResponseMode = ResponseMode::Greys { order: 5, per_channel: false };

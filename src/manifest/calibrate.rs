@@ -33,6 +33,19 @@
 //!   reference_camera: ../data/cameras/rawtoaces_nikon_d5100.csv   # optional, report only
 //!   illumination: fitted_gradient  # divide out a linear light gradient fitted from within-patch slopes (`even` by default),
 //!                                  # or flat_field: divide by each photo's `flat_field: FILE` (a grey card in the chart's place)
+//! calibration_accuracy:            # every camera of a directory recovered in turn (the stage's module)
+//!   cameras: ../data/cameras
+//!   noise: [0, 0.005]
+//!   bases: [{fine: {step_nm: 10}}]
+//!   lamp_sets: [[A], [A, D65]]
+//!   evaluate: D65
+//!   wavelengths: [400, 720, 10]    # the solve grid, and the range curve errors are measured over
+//!   photographed:                  # the evaluations that do not flatter: photographed, family left out / synthetic
+//!     noise: 0.005
+//!     lamps: [A, D65]
+//!     wider_grids: [[380, 780, 10]]   # also fit on these grids (each containing `wavelengths`' range),
+//!                                  #   curve errors still over `wavelengths`' range: a camera with light
+//!                                  #   beyond 720 nm needs a grid that reaches it (`calibrate::accuracy`)
 //! ```
 //!
 //! Ranges: a photograph's `size` is at least 60 × 40 (a readable chart) and within the
@@ -390,6 +403,12 @@ pub struct PhotographedSpec {
     pub noise: f64,
     /// Lamps (names in `spectra:`), one photograph per lamp.
     pub lamps: Vec<Spanned<String>>,
+    /// More solve grids `[first, last, step]` to fit the same photographs on, each
+    /// containing the section's `wavelengths` range, over which the curve errors are still
+    /// measured (a camera with signal beyond that range needs a grid that reaches it; see
+    /// `calibrate::accuracy`). None by default.
+    #[serde(default)]
+    pub wider_grids: Vec<Spanned<[f64; 3]>>,
 }
 
 fn default_photographed_noise() -> f64 {
@@ -723,6 +742,31 @@ impl Check for AccuracySection {
                     && let Some(grid) = &grid
                 {
                     check_covered(cx, name, grid, "calibration_accuracy.photographed: the lamp");
+                }
+            }
+            for (i, w) in ph.wider_grids.iter().enumerate() {
+                let path = format!("calibration_accuracy.photographed.wider_grids.{i}");
+                let wide = match solve_grid(Some(w)) {
+                    Ok(g) => g,
+                    Err(e) => {
+                        cx.error(w, format!("{path}: {e}"));
+                        continue;
+                    }
+                };
+                if let Some(grid) = &grid {
+                    let ((a, b), (lo, hi)) = (wide.range(), grid.range());
+                    if a > lo || b < hi {
+                        cx.error(w, format!("{path}: {a}–{b} nm does not contain the section's wavelengths {lo}–{hi} nm, over which the curve errors are measured; widen it"));
+                        continue;
+                    }
+                }
+                for name in &ph.lamps {
+                    check_covered(cx, name, &wide, &format!("{path}: the lamp"));
+                }
+                if let Some(cameras) = &cameras {
+                    for (j, b) in self.bases.iter().enumerate() {
+                        check_basis(cx, &format!("calibration_accuracy.bases.{j} on {path}"), b, &wide, &cameras[1..]);
+                    }
                 }
             }
         }

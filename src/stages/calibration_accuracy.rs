@@ -43,13 +43,17 @@ pub struct AccuracyParams {
     pub photographed: Option<PhotographedParams>,
 }
 
-/// The photographed evaluations' noise and lamps.
+/// The photographed evaluations' noise, lamps and extra solve grids.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PhotographedParams {
     /// Shot noise σ at full scale.
     pub noise: f64,
     /// `(names joined by +, spectra)`.
     pub lamps: (String, Vec<Spectrum>),
+    /// Solve grids fitted beside the study's own, each containing its range (over which
+    /// the curve errors are measured; [`accuracy::errors`]).
+    #[serde(default)]
+    pub wider_grids: Vec<Grid>,
 }
 
 /// The two photographed evaluations' trials (every camera × basis).
@@ -153,6 +157,15 @@ impl CalibrationAccuracy {
         let synthetic = synthetic_cameras::cameras();
         progress.set_length((p.cameras.len() + synthetic.len()) as u64, "photographed cameras");
         let everyone: Vec<Sensitivities> = p.cameras.iter().map(|c| c.1.clone()).collect();
+        // Every basis on the study's grid, then on each wider one (labelled with its range).
+        let fits: Vec<(&BasisKind, &Grid, String)> = std::iter::once(&p.grid)
+            .chain(&ph.wider_grids)
+            .flat_map(|grid| {
+                let (lo, hi) = grid.range();
+                let fitted_on = if grid == &p.grid { String::new() } else { format!(", fitted on {lo}–{hi} nm") };
+                p.bases.iter().map(move |kind| (kind, grid, format!("{}{fitted_on}", basis_label(kind))))
+            })
+            .collect();
         // Camera k of the directory (k < n) trains on all but its family; a synthetic one on all.
         let n = p.cameras.len();
         let rows = |k: usize, name: &str, truth: &Sensitivities| -> anyhow::Result<Vec<TrialRow>> {
@@ -162,12 +175,11 @@ impl CalibrationAccuracy {
             } else {
                 everyone.clone()
             };
-            let settings: Vec<Settings> = p
-                .bases
+            let settings: Vec<Settings> = fits
                 .iter()
-                .map(|kind| Settings {
-                    grid: p.grid.clone(),
-                    basis: kind.clone(),
+                .map(|(kind, grid, _)| Settings {
+                    grid: (*grid).clone(),
+                    basis: (*kind).clone(),
                     smoothness: default_smoothness(kind),
                     response: ResponseMode::Given(ResponseCurve::Srgb),
                     reflectances: p.reflectances.clone(),
@@ -177,10 +189,10 @@ impl CalibrationAccuracy {
                 })
                 .collect();
             let trial = Trial { truth, lamps: &ph.lamps.1, reflectances: &p.reflectances, noise: ph.noise, seed: 1_000_000 + k as u64 };
-            let errors = accuracy::run_photographed(&trial, &settings, &p.evaluate.1).with_context(|| format!("{name}, photographed"))?;
+            let errors = accuracy::run_photographed(&trial, &settings, &p.evaluate.1, p.grid.range()).with_context(|| format!("{name}, photographed"))?;
             progress.inc(1);
-            let row = |(kind, errors)| TrialRow { camera: name.to_string(), basis: basis_label(kind), lamps: ph.lamps.0.clone(), noise: ph.noise, errors };
-            Ok(p.bases.iter().zip(errors).map(row).collect())
+            let row = |((_, _, label), errors): (&(&BasisKind, &Grid, String), Errors)| TrialRow { camera: name.to_string(), basis: label.clone(), lamps: ph.lamps.0.clone(), noise: ph.noise, errors };
+            Ok(fits.iter().zip(errors).map(row).collect())
         };
         let all: Vec<(&String, &Sensitivities)> = p.cameras.iter().chain(&synthetic).map(|(n, c)| (n, c)).collect();
         let per_camera: Vec<anyhow::Result<Vec<TrialRow>>> = all.par_iter().enumerate().map(|(k, (name, truth))| rows(k, name, truth)).collect();
@@ -265,10 +277,10 @@ fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
 }
 
 /// The photographed evaluations' tables: family left out, then synthetic out-of-family.
-fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, noise: f64) -> String {
+fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, noise: f64, (lo, hi): (f64, f64)) -> String {
     let percent = 100.0 * noise;
     let how = format!(
-        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise), calibrated with the sRGB curve given; errors under {evaluate}, targets ≤ 10% per channel, ≤ 1.5% and 95% band coverage ≥ 90%; flagged: residuals beyond the patches' noise (χ² at p < 10⁻³)"
+        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise), calibrated with the sRGB curve given; curve errors over {lo}–{hi} nm whatever grid was fitted on, errors under {evaluate}, targets ≤ 10% per channel, ≤ 1.5% and 95% band coverage ≥ 90%; flagged: residuals beyond the patches' noise (χ² at p < 10⁻³)"
     );
     let cameras = |rows: &[SummaryRow]| rows.first().map_or("0".into(), |r| r.meeting_targets.rsplit('/').next().unwrap_or("0").to_string());
     let kinds = "layered sensor, phone, machine vision with IR tail, peaks ±20 nm, secondary lobes";
@@ -285,7 +297,8 @@ impl Stage for CalibrationAccuracy {
         // 2: figures drawn by `crate::plot` (other SVGs; the same numbers).
         // 3: targets marked in the tables; the photographed evaluations.
         // 4: the 95 % band's coverage and the misfit flag.
-        4
+        // 5: the photographed evaluations also on `wider_grids`.
+        5
     }
 
     fn params(&self) -> serde_json::Value {
@@ -304,7 +317,7 @@ impl Stage for CalibrationAccuracy {
             ctx.write_json("photographed_trials.json", &photographed)?;
             let (family, synthetic) = (summarise(&photographed.family_left_out), summarise(&photographed.out_of_family));
             ctx.write_json("report/calibration_accuracy_photographed.json", &serde_json::json!({"family_left_out": family, "out_of_family": synthetic}))?;
-            page += &html_photographed(&family, &synthetic, &self.params.evaluate.0, ph.noise);
+            page += &html_photographed(&family, &synthetic, &self.params.evaluate.0, ph.noise, self.params.grid.range());
         }
         std::fs::write(report.join("calibration_accuracy.html"), page).context("writing report/calibration_accuracy.html")?;
         // Mean curve error (mean of channels) against noise: one line per basis and lamp set.
@@ -343,7 +356,10 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let lamp_sets = s.lamp_sets.iter().map(|set| lamp_set(p, set)).collect::<anyhow::Result<Vec<_>>>()?;
     let evaluate = (s.evaluate.value.clone(), p.spectrum(&s.evaluate.value).map_err(located(&s.evaluate, "calibration_accuracy: evaluate"))?);
     let photographed = match &s.photographed {
-        Some(ph) => Some(PhotographedParams { noise: ph.noise, lamps: lamp_set(p, &ph.lamps)? }),
+        Some(ph) => {
+            let wider_grids = ph.wider_grids.iter().map(|w| solve_grid(Some(w)).map_err(|e| error_at(w.referenced, format!("calibration_accuracy.photographed.wider_grids: {e}")))).collect::<anyhow::Result<Vec<_>>>()?;
+            Some(PhotographedParams { noise: ph.noise, lamps: lamp_set(p, &ph.lamps)?, wider_grids })
+        }
         None => None,
     };
     let params = AccuracyParams {
@@ -378,7 +394,7 @@ mod tests {
         params.cameras.retain(|c| keep.contains(&c.0.as_str()));
         params.bases = vec![BasisKind::Boxes { n: 9 }, BasisKind::Prior { components: 1 }];
         params.noise = vec![0.005];
-        assert_eq!(params.photographed.as_ref().map(|p| (p.noise, p.lamps.0.as_str())), Some((0.005, "A+D65")));
+        assert_eq!(params.photographed.as_ref().map(|p| (p.noise, p.lamps.0.as_str(), p.wider_grids.len())), Some((0.005, "A+D65", 1)));
         let dir = tempfile::tempdir().unwrap();
         let mut ctx = StageContext::new(Default::default(), dir.path().to_path_buf(), Progress::hidden());
         CalibrationAccuracy { params }.run(&mut ctx).unwrap();
@@ -387,11 +403,12 @@ mod tests {
         assert!(rows.iter().all(|r| r.curve_g > 0.0 && r.prediction > 0.0 && r.delta_e00 > 0.0 && r.meeting_targets.ends_with("/3")), "{rows:?}");
         let html = std::fs::read_to_string(dir.path().join("report/calibration_accuracy.html")).unwrap();
         assert!(std::fs::read_to_string(dir.path().join("report/calibration_accuracy.svg")).unwrap().contains("9 boxes, A+D65"));
-        // Both photographed evaluations, one row per basis each, targets marked.
+        // Both photographed evaluations, one row per basis and grid each, targets marked.
         let photographed: Photographed = serde_json::from_slice(&std::fs::read(dir.path().join("photographed_trials.json")).unwrap()).unwrap();
-        assert_eq!((photographed.family_left_out.len(), photographed.out_of_family.len()), (3 * 2, synthetic_cameras::cameras().len() * 2));
+        assert_eq!((photographed.family_left_out.len(), photographed.out_of_family.len()), (3 * 2 * 2, synthetic_cameras::cameras().len() * 2 * 2));
         assert!(html.contains("Family left out of the prior") && html.contains("Synthetic out-of-family cameras (6:"), "{html}");
-        assert_eq!(html.matches("<tr>").count(), (1 + 4) + 2 * (1 + 2));
+        assert!(html.contains("9 boxes, fitted on 380–780 nm") && html.contains("curve errors over 400–720 nm"), "{html}");
+        assert_eq!(html.matches("<tr>").count(), (1 + 4) + 2 * (1 + 2 * 2));
         assert!(html.contains('✓') || html.contains('✗'));
         // The band's coverage in every table, and the misfit flag where the noise is known.
         assert_eq!(html.matches("95 % band coverage").count(), 3, "{html}");
