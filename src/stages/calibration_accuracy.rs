@@ -460,6 +460,23 @@ mod tests {
         }
     }
 
+    /// A wider grid must contain the section's range (the curve errors are measured over
+    /// it), be a valid grid, and be covered by every photographed lamp; a misspelt key is
+    /// refused like any other.
+    #[test]
+    fn wider_grids_are_checked_where_written() {
+        let yaml = |grids: &str| format!("version: 1\nspectra:\n  short: {{inline: {{points: [[390, 1], [730, 1]], outside: zero}}}}\n  D65: {{cie: D65}}\ncalibration_accuracy:\n  cameras: ../data/cameras\n  noise: [0]\n  bases: [{{fine: {{step_nm: 10}}}}]\n  lamp_sets: [[D65]]\n  evaluate: D65\n  photographed:\n    lamps: [short]\n    {grids}\n");
+        let d = crate::stages::calibrate::tests::check_yaml(&yaml("wider_grids: [[400, 700, 10], [380, 780, 7], [380, 780, 10]]"));
+        let at: Vec<(u64, &str)> = d.iter().map(|d| (d.line, d.message.as_str())).collect();
+        assert_eq!(at.len(), 3, "{at:?}");
+        assert!(at.iter().any(|a| a.0 == 13 && a.1.contains("wider_grids.0: 400–700 nm does not contain the section's wavelengths 400–720 nm")), "{at:?}");
+        assert!(at.iter().any(|a| a.0 == 13 && a.1.contains("wider_grids.1")), "{at:?}");
+        assert!(at.iter().any(|a| a.0 == 12 && a.1.contains("wider_grids.2: the lamp \"short\"")), "{at:?}");
+        let d = crate::stages::calibrate::tests::check_yaml(&yaml("wider_grid: [[380, 780, 10]]"));
+        assert!(d.len() == 1 && d[0].line == 13 && d[0].message.contains("wider_grid"), "{d:?}");
+        assert!(crate::stages::calibrate::tests::check_yaml(&yaml("wider_grids: [[390, 730, 10]]")).is_empty());
+    }
+
     #[test]
     fn a_lamp_that_does_not_cover_the_grid_and_other_mistakes_are_refused_where_written() {
         let yaml = "version: 1\nspectra:\n  narrow: {inline: {points: [[450, 1], [650, 1]], outside: zero}}\n  D65: {cie: D65}\ncalibration_accuracy:\n  cameras: ../data/cameras\n  noise: [0, -1]\n  bases: [{boxes: {n: 9}}, {gaussian: {n: 1000000000}}]\n  lamp_sets: [[narrow], []]\n  evaluate: D65\n";
