@@ -299,9 +299,9 @@ mod tests {
     /// (`calibration_accuracy`'s photographed evaluation: 8-bit sRGB photos under A and D65,
     /// 0.5 % noise, the same seeds): the fine 10 nm basis with cross-validated smoothness
     /// fitted on 380–780 nm, curves compared over 400–720 nm. Measured mean curve error
-    /// R/G/B 5.2/1.4/5.7 %, prediction 0.17 % (fitted on 400–720 nm: 19.5/15.7/26.8 %,
-    /// 0.42 %). Asserted: the targets (≤ 10 % per channel, ≤ 1.5 %) on 380–780 nm, and
-    /// missed on 400–720 nm. About 20 s of fits in the debug build.
+    /// R/G/B 4.1/1.7/3.1 %, prediction 0.17 %, 6 of 6 cameras meeting both targets (fitted
+    /// on 400–720 nm: 19.1/16.5/23.5 %, 0.41 %). Asserted: the targets (≤ 10 % per channel,
+    /// ≤ 1.5 %) on 380–780 nm, and missed on 400–720 nm. About 7 s in the debug build.
     #[test]
     fn fitting_on_380_to_780_nm_meets_the_targets_on_the_synthetic_cameras() {
         let chart: Vec<Spectrum> = ChartSet::Ohta.patches().iter().map(|p| p.reflectance.clone()).collect();

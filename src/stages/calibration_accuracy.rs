@@ -427,8 +427,15 @@ mod tests {
     /// 45 %; prior + residual 19.6/16.8/25.8 %, 0.42 %, 87 %. The residual must keep beating
     /// the prior on both sets, with prediction ≤ 1.5 % and coverage ≥ 80 % (the 90 % target
     /// is missed: the band is too narrow on these photographs).
+    ///
+    /// The experiment's `wider_grids` fits every basis again on 380–780 nm (curves still
+    /// compared over 400–720 nm), 140 s in all. Measured: family left out, fine 10 nm + CV
+    /// 7.0/3.5/5.8 %, 0.16 %, 94 % (7.1/3.9/6.2 % on 400–720 nm), prior + residual
+    /// 5.4/2.5/5.3 %, 0.16 %, 86 %; out of family, fine 4.1/1.7/3.1 %, 0.17 %, 98 %, 6/6
+    /// meeting (19.1/16.5/23.5 %, 0.41 %), prior + residual 4.4/3.0/5.7 %, 0.17 %, 93 %.
+    /// Both must meet the curve and prediction targets on both sets on the wider grid.
     #[test]
-    #[ignore = "a 90-second measurement; run with --ignored"]
+    #[ignore = "a 140-second measurement; run with --ignored"]
     fn prior_residual_on_both_photographed_evaluations() {
         let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration_accuracy.yaml")).unwrap();
         let builder = plan_yaml(&yaml).unwrap();
@@ -454,9 +461,13 @@ mod tests {
             }
         }
         let mean = |r: &SummaryRow| (r.curve_r + r.curve_g + r.curve_b) / 3.0;
+        let meets = |r: &SummaryRow| [r.curve_r, r.curve_g, r.curve_b].iter().all(|&e| e <= 10.0) && r.prediction <= 1.5;
         for rows in [&family, &synthetic] {
             let (prior, residual) = (&rows[2], &rows[4]);
             assert!(mean(residual) < mean(prior) && residual.prediction <= 1.5 && residual.band_coverage >= 80.0, "{prior:?} {residual:?}");
+            // Rows 5–9: the same bases fitted on 380–780 nm.
+            let (fine, residual) = (&rows[6], &rows[9]);
+            assert!(fine.basis.ends_with("fitted on 380–780 nm") && meets(fine) && meets(residual), "{fine:?} {residual:?}");
         }
     }
 
