@@ -160,9 +160,11 @@ impl CalibrationAccuracy {
         // Every basis on the study's grid, then on each wider one (labelled with its range).
         let fits: Vec<(&BasisKind, &Grid, String)> = std::iter::once(&p.grid)
             .chain(&ph.wider_grids)
-            .flat_map(|grid| {
+            .enumerate()
+            .flat_map(|(g, grid)| {
+                // Labelled by position, so a wider grid equal to the study's is still its own row.
                 let (lo, hi) = grid.range();
-                let fitted_on = if grid == &p.grid { String::new() } else { format!(", fitted on {lo}–{hi} nm") };
+                let fitted_on = if g == 0 { String::new() } else { format!(", fitted on {lo}–{hi} nm") };
                 p.bases.iter().map(move |kind| (kind, grid, format!("{}{fitted_on}", basis_label(kind))))
             })
             .collect();
