@@ -40,10 +40,13 @@
 //!   bases: [{boxes: {n: 9}}, {prior_residual: {components: 2, step_nm: 10}}]
 //!   lamp_sets: [[A], [A, D65]]
 //!   evaluate: D65
-//!   wavelengths: [400, 720, 10]
-//!   photographed:                  # through photographs and the whole calibration: family left out, synthetic cameras
+//!   wavelengths: [400, 720, 10]    # the solve grid, and the range curve errors are measured over
+//!   photographed:                  # the evaluations that do not flatter: photographed, family left out / synthetic
 //!     noise: 0.005
 //!     lamps: [A, D65]
+//!     wider_grids: [[380, 780, 10]]   # also fit on these grids (each containing `wavelengths`' range),
+//!                                  #   curve errors still over `wavelengths`' range: a camera with light
+//!                                  #   beyond 720 nm needs a grid that reaches it (`calibrate::accuracy`)
 //!     bracket_ev: [0, -2]          # exposures per lamp in stops ([0] by default)
 //!     response: {joint: {}}        # as calibrate.response; {given: srgb} (the photographs' curve) by default
 //! ```
@@ -417,6 +420,12 @@ pub struct PhotographedSpec {
     pub noise: f64,
     /// Lamps (names in `spectra:`), one photograph per lamp and exposure.
     pub lamps: Vec<Spanned<String>>,
+    /// More solve grids `[first, last, step]` to fit the same photographs on, each
+    /// containing the section's `wavelengths` range, over which the curve errors are still
+    /// measured (a camera with signal beyond that range needs a grid that reaches it; see
+    /// `calibrate::accuracy`). None by default.
+    #[serde(default)]
+    pub wider_grids: Vec<Spanned<[f64; 3]>>,
     /// Exposures per lamp in stops (0: the brightest patch at the `photograph` stage's white
     /// level); `[0]` by default. A bracket such as `[0, -2]` puts the dark patches at the low
     /// codes a response fit needs.
@@ -783,6 +792,31 @@ impl Check for AccuracySection {
                     && let Some(grid) = &grid
                 {
                     check_covered(cx, name, grid, "calibration_accuracy.photographed: the lamp");
+                }
+            }
+            for (i, w) in ph.wider_grids.iter().enumerate() {
+                let path = format!("calibration_accuracy.photographed.wider_grids.{i}");
+                let wide = match solve_grid(Some(w)) {
+                    Ok(g) => g,
+                    Err(e) => {
+                        cx.error(w, format!("{path}: {e}"));
+                        continue;
+                    }
+                };
+                if let Some(grid) = &grid {
+                    let ((a, b), (lo, hi)) = (wide.range(), grid.range());
+                    if a > lo || b < hi {
+                        cx.error(w, format!("{path}: {a}–{b} nm does not contain the section's wavelengths {lo}–{hi} nm, over which the curve errors are measured; widen it"));
+                        continue;
+                    }
+                }
+                for name in &ph.lamps {
+                    check_covered(cx, name, &wide, &format!("{path}: the lamp"));
+                }
+                if let Some(cameras) = &cameras {
+                    for (j, b) in self.bases.iter().enumerate() {
+                        check_basis(cx, &format!("calibration_accuracy.bases.{j} on {path}"), b, &wide, &cameras[1..]);
+                    }
                 }
             }
         }

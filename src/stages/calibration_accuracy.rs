@@ -42,13 +42,17 @@ pub struct AccuracyParams {
     pub photographed: Option<PhotographedParams>,
 }
 
-/// The photographed evaluations' noise, lamps, exposures and response mode.
+/// The photographed evaluations' noise, lamps, extra solve grids, exposures and response mode.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PhotographedParams {
     /// Shot noise σ at full scale.
     pub noise: f64,
     /// `(names joined by +, spectra)`.
     pub lamps: (String, Vec<Spectrum>),
+    /// Solve grids fitted beside the study's own, each containing its range (over which
+    /// the curve errors are measured; [`accuracy::errors`]).
+    #[serde(default)]
+    pub wider_grids: Vec<Grid>,
     /// Exposures per lamp, in stops.
     pub bracket_ev: Vec<f64>,
     /// How the calibrations find the response curve.
@@ -170,6 +174,17 @@ impl CalibrationAccuracy {
         let synthetic = synthetic_cameras::cameras();
         progress.set_length((p.cameras.len() + synthetic.len()) as u64, "photographed cameras");
         let everyone: Vec<Sensitivities> = p.cameras.iter().map(|c| c.1.clone()).collect();
+        // Every basis on the study's grid, then on each wider one (labelled with its range).
+        let fits: Vec<(&BasisKind, &Grid, String)> = std::iter::once(&p.grid)
+            .chain(&ph.wider_grids)
+            .enumerate()
+            .flat_map(|(g, grid)| {
+                // Labelled by position, so a wider grid equal to the study's is still its own row.
+                let (lo, hi) = grid.range();
+                let fitted_on = if g == 0 { String::new() } else { format!(", fitted on {lo}–{hi} nm") };
+                p.bases.iter().map(move |kind| (kind, grid, format!("{}{fitted_on}", basis_label(kind))))
+            })
+            .collect();
         // Camera k of the directory (k < n) trains on all but its family; a synthetic one on all.
         let n = p.cameras.len();
         let rows = |k: usize, name: &str, truth: &Sensitivities| -> anyhow::Result<Vec<TrialRow>> {
@@ -179,12 +194,11 @@ impl CalibrationAccuracy {
             } else {
                 everyone.clone()
             };
-            let settings: Vec<Settings> = p
-                .bases
+            let settings: Vec<Settings> = fits
                 .iter()
-                .map(|kind| Settings {
-                    grid: p.grid.clone(),
-                    basis: kind.clone(),
+                .map(|(kind, grid, _)| Settings {
+                    grid: (*grid).clone(),
+                    basis: (*kind).clone(),
                     smoothness: default_smoothness(kind),
                     response: ph.response.clone(),
                     reflectances: p.reflectances.clone(),
@@ -194,10 +208,10 @@ impl CalibrationAccuracy {
                 })
                 .collect();
             let trial = Trial { truth, lamps: &ph.lamps.1, reflectances: &p.reflectances, noise: ph.noise, seed: 1_000_000 + k as u64 };
-            let errors = accuracy::run_photographed(&trial, &ph.bracket_ev, &settings, &p.evaluate.1).with_context(|| format!("{name}, photographed"))?;
+            let errors = accuracy::run_photographed(&trial, &ph.bracket_ev, &settings, &p.evaluate.1, p.grid.range()).with_context(|| format!("{name}, photographed"))?;
             progress.inc(1);
-            let row = |(kind, errors)| TrialRow { camera: name.to_string(), basis: basis_label(kind), lamps: ph.lamps.0.clone(), noise: ph.noise, errors };
-            Ok(p.bases.iter().zip(errors).map(row).collect())
+            let row = |((_, _, label), errors): (&(&BasisKind, &Grid, String), Errors)| TrialRow { camera: name.to_string(), basis: label.clone(), lamps: ph.lamps.0.clone(), noise: ph.noise, errors };
+            Ok(fits.iter().zip(errors).map(row).collect())
         };
         let all: Vec<(&String, &Sensitivities)> = p.cameras.iter().chain(&synthetic).map(|(n, c)| (n, c)).collect();
         let per_camera: Vec<anyhow::Result<Vec<TrialRow>>> = all.par_iter().enumerate().map(|(k, (name, truth))| rows(k, name, truth)).collect();
@@ -293,7 +307,7 @@ fn html(rows: &[SummaryRow], evaluate: &str, cameras: usize) -> String {
 }
 
 /// The photographed evaluations' tables: family left out, then synthetic out-of-family.
-fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, ph: &PhotographedParams) -> String {
+fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: &str, ph: &PhotographedParams, (lo, hi): (f64, f64)) -> String {
     let percent = 100.0 * ph.noise;
     let stops: Vec<String> = ph.bracket_ev.iter().map(|ev| format!("{ev:+}")).collect();
     let response = match &ph.response {
@@ -301,7 +315,7 @@ fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: 
         mode => format!("the response fitted ({}; target ≤ 1% over codes 0.05–0.95)", response_label(mode)),
     };
     let how = format!(
-        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise, {} EV per lamp), calibrated with {response}; errors under {evaluate}, targets ≤ 10% per channel, ≤ 1.5% and 95% band coverage ≥ 90%; flagged: residuals beyond the patches' noise (χ² at p < 10⁻³)",
+        "photographed as the photograph stage does (8-bit sRGB, perspective, {percent}% shot noise, {} EV per lamp), calibrated with {response}; curve errors over {lo}–{hi} nm whatever grid was fitted on, errors under {evaluate}, targets ≤ 10% per channel, ≤ 1.5% and 95% band coverage ≥ 90%; flagged: residuals beyond the patches' noise (χ² at p < 10⁻³)",
         stops.join(", ")
     );
     let cameras = |rows: &[SummaryRow]| rows.first().map_or("0".into(), |r| r.meeting_targets.rsplit('/').next().unwrap_or("0").to_string());
@@ -320,7 +334,8 @@ impl Stage for CalibrationAccuracy {
         // 3: targets marked in the tables; the photographed evaluations.
         // 4: the 95 % band's coverage and the misfit flag.
         // 5: a prior's band counts the training spread past the components fitted.
-        // 6: photographed brackets and a fitted response.
+        // 6: photographed brackets and a fitted response; the photographed evaluations
+        //    also on `wider_grids`.
         6
     }
 
@@ -340,7 +355,7 @@ impl Stage for CalibrationAccuracy {
             ctx.write_json("photographed_trials.json", &photographed)?;
             let (family, synthetic) = (summarise(&photographed.family_left_out), summarise(&photographed.out_of_family));
             ctx.write_json("report/calibration_accuracy_photographed.json", &serde_json::json!({"family_left_out": family, "out_of_family": synthetic}))?;
-            page += &html_photographed(&family, &synthetic, &self.params.evaluate.0, ph);
+            page += &html_photographed(&family, &synthetic, &self.params.evaluate.0, ph, self.params.grid.range());
         }
         std::fs::write(report.join("calibration_accuracy.html"), page).context("writing report/calibration_accuracy.html")?;
         // Mean curve error (mean of channels) against noise: one line per basis and lamp set.
@@ -379,7 +394,10 @@ pub fn plan(p: &mut Planner) -> anyhow::Result<()> {
     let lamp_sets = s.lamp_sets.iter().map(|set| lamp_set(p, set)).collect::<anyhow::Result<Vec<_>>>()?;
     let evaluate = (s.evaluate.value.clone(), p.spectrum(&s.evaluate.value).map_err(located(&s.evaluate, "calibration_accuracy: evaluate"))?);
     let photographed = match &s.photographed {
-        Some(ph) => Some(PhotographedParams { noise: ph.noise, lamps: lamp_set(p, &ph.lamps)?, bracket_ev: ph.bracket_ev.clone(), response: ph.response.mode() }),
+        Some(ph) => {
+            let wider_grids = ph.wider_grids.iter().map(|w| solve_grid(Some(w)).map_err(|e| error_at(w.referenced, format!("calibration_accuracy.photographed.wider_grids: {e}")))).collect::<anyhow::Result<Vec<_>>>()?;
+            Some(PhotographedParams { noise: ph.noise, lamps: lamp_set(p, &ph.lamps)?, wider_grids, bracket_ev: ph.bracket_ev.clone(), response: ph.response.mode() })
+        }
         None => None,
     };
     let params = AccuracyParams {
@@ -414,7 +432,7 @@ mod tests {
         params.cameras.retain(|c| keep.contains(&c.0.as_str()));
         params.bases = vec![BasisKind::Boxes { n: 9 }, BasisKind::Prior { components: 1 }];
         params.noise = vec![0.005];
-        assert_eq!(params.photographed.as_ref().map(|p| (p.noise, p.lamps.0.as_str())), Some((0.005, "A+D65")));
+        assert_eq!(params.photographed.as_ref().map(|p| (p.noise, p.lamps.0.as_str(), p.wider_grids.len())), Some((0.005, "A+D65", 1)));
         // The photographed evaluations through the whole calibration: the response fitted
         // jointly from a 0/−2 EV bracket.
         let ph = params.photographed.as_mut().unwrap();
@@ -427,11 +445,12 @@ mod tests {
         assert!(rows.iter().all(|r| r.curve_g > 0.0 && r.prediction > 0.0 && r.delta_e00 > 0.0 && r.meeting_targets.ends_with("/3")), "{rows:?}");
         let html = std::fs::read_to_string(dir.path().join("report/calibration_accuracy.html")).unwrap();
         assert!(std::fs::read_to_string(dir.path().join("report/calibration_accuracy.svg")).unwrap().contains("9 boxes, A+D65"));
-        // Both photographed evaluations, one row per basis each, targets marked.
+        // Both photographed evaluations, one row per basis and grid each, targets marked.
         let photographed: Photographed = serde_json::from_slice(&std::fs::read(dir.path().join("photographed_trials.json")).unwrap()).unwrap();
-        assert_eq!((photographed.family_left_out.len(), photographed.out_of_family.len()), (3 * 2, synthetic_cameras::cameras().len() * 2));
+        assert_eq!((photographed.family_left_out.len(), photographed.out_of_family.len()), (3 * 2 * 2, synthetic_cameras::cameras().len() * 2 * 2));
         assert!(html.contains("Family left out of the prior") && html.contains("Synthetic out-of-family cameras (6:"), "{html}");
-        assert_eq!(html.matches("<tr>").count(), (1 + 4) + 2 * (1 + 2));
+        assert!(html.contains("9 boxes, fitted on 380–780 nm") && html.contains("curve errors over 400–720 nm"), "{html}");
+        assert_eq!(html.matches("<tr>").count(), (1 + 4) + 2 * (1 + 2 * 2));
         assert!(html.contains('✓') || html.contains('✗'));
         // The band's coverage in every table, and the misfit flag where the noise is known.
         assert_eq!(html.matches("95 % band coverage").count(), 3, "{html}");
@@ -451,20 +470,26 @@ mod tests {
         assert!(html.contains("+0, -2 EV per lamp") && html.contains("joint with the sensitivities, 8 spline intervals"), "{html}");
     }
 
-    /// The measurement of issue 14, item 2 (about 90 s on two cores in the test
+    /// The measurement of issue 14, items 2–4 (about 140 s on two cores in the test
     /// profile, so not in the suite: `cargo test --lib -- --ignored prior_residual`): the
     /// experiment's photographed evaluations (family left out over the 40 cameras of
     /// `data/cameras/`, and the six synthetic out-of-family cameras; 8-bit sRGB, 0.5 %
     /// noise, A + D65, errors under D65) for the prior, the prior plus a 10 nm residual and
     /// the other bases. The tables are printed. Measured (mean curve error R/G/B, prediction,
-    /// band coverage): family left out, prior 19.3/11.2/8.6 %, 1.58 %, 55 %; prior +
-    /// residual 5.6/2.7/5.8 %, 0.15 %, 90.4 %. Out of family, prior 42.4/35.5/37.4 %,
-    /// 10.6 %, 54 %; prior + residual 19.6/16.8/25.8 %, 0.42 %, 90.4 % (84 % and 87 % before
-    /// the band counted the prior's components past those fitted, [`crate::calibrate::band`]).
+    /// band coverage), on 400–720 nm: family left out, prior 19.3/11.2/8.6 %, 1.58 %, 55 %;
+    /// prior + residual 5.6/2.7/5.8 %, 0.15 %, 90.4 %. Out of family, prior
+    /// 42.4/35.5/37.4 %, 10.6 %, 54 %; prior + residual 19.6/16.8/25.8 %, 0.42 %, 90.4 % (84 %
+    /// and 87 % before the band counted the prior's components past those fitted,
+    /// [`crate::calibrate::band`]). The experiment's `wider_grids` fits every basis again on
+    /// 380–780 nm (curves still compared over 400–720 nm): family left out, fine 10 nm + CV
+    /// 7.0/3.5/5.8 %, 0.16 %, 94.1 %; prior + residual 5.4/2.5/5.3 %, 0.16 %, 91.9 %; out of
+    /// family, fine 4.1/1.7/3.1 %, 0.17 %, 98.1 %, 6/6 meeting; prior + residual
+    /// 4.4/3.0/5.7 %, 0.17 %, 96.1 %.
     /// The residual must keep beating the prior on both sets, with prediction ≤ 1.5 % and
-    /// coverage ≥ 90 % (the issue's target).
+    /// coverage ≥ 90 % (the issue's target) on 400–720 nm, and fine and the residual must
+    /// meet the curve and prediction targets on both sets on the wider grid.
     #[test]
-    #[ignore = "a 90-second measurement; run with --ignored"]
+    #[ignore = "a 140-second measurement; run with --ignored"]
     fn prior_residual_on_both_photographed_evaluations() {
         let yaml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/calibration_accuracy.yaml")).unwrap();
         let builder = plan_yaml(&yaml).unwrap();
@@ -490,10 +515,31 @@ mod tests {
             }
         }
         let mean = |r: &SummaryRow| (r.curve_r + r.curve_g + r.curve_b) / 3.0;
+        let meets = |r: &SummaryRow| [r.curve_r, r.curve_g, r.curve_b].iter().all(|&e| e <= 10.0) && r.prediction <= 1.5;
         for rows in [&family, &synthetic] {
             let (prior, residual) = (&rows[2], &rows[4]);
             assert!(mean(residual) < mean(prior) && residual.prediction <= 1.5 && residual.band_coverage >= 90.0, "{prior:?} {residual:?}");
+            // Rows 5–9: the same bases fitted on 380–780 nm.
+            let (fine, residual) = (&rows[6], &rows[9]);
+            assert!(fine.basis.ends_with("fitted on 380–780 nm") && meets(fine) && meets(residual), "{fine:?} {residual:?}");
         }
+    }
+
+    /// A wider grid must contain the section's range (the curve errors are measured over
+    /// it), be a valid grid, and be covered by every photographed lamp; a misspelt key is
+    /// refused like any other.
+    #[test]
+    fn wider_grids_are_checked_where_written() {
+        let yaml = |grids: &str| format!("version: 1\nspectra:\n  short: {{inline: {{points: [[390, 1], [730, 1]], outside: zero}}}}\n  D65: {{cie: D65}}\ncalibration_accuracy:\n  cameras: ../data/cameras\n  noise: [0]\n  bases: [{{fine: {{step_nm: 10}}}}]\n  lamp_sets: [[D65]]\n  evaluate: D65\n  photographed:\n    lamps: [short]\n    {grids}\n");
+        let d = crate::stages::calibrate::tests::check_yaml(&yaml("wider_grids: [[400, 700, 10], [380, 780, 7], [380, 780, 10]]"));
+        let at: Vec<(u64, &str)> = d.iter().map(|d| (d.line, d.message.as_str())).collect();
+        assert_eq!(at.len(), 3, "{at:?}");
+        assert!(at.iter().any(|a| a.0 == 13 && a.1.contains("wider_grids.0: 400–700 nm does not contain the section's wavelengths 400–720 nm")), "{at:?}");
+        assert!(at.iter().any(|a| a.0 == 13 && a.1.contains("wider_grids.1")), "{at:?}");
+        assert!(at.iter().any(|a| a.0 == 12 && a.1.contains("wider_grids.2: the lamp \"short\"")), "{at:?}");
+        let d = crate::stages::calibrate::tests::check_yaml(&yaml("wider_grid: [[380, 780, 10]]"));
+        assert!(d.len() == 1 && d[0].line == 13 && d[0].message.contains("wider_grid"), "{d:?}");
+        assert!(crate::stages::calibrate::tests::check_yaml(&yaml("wider_grids: [[390, 730, 10]]")).is_empty());
     }
 
     #[test]
