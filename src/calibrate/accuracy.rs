@@ -73,8 +73,8 @@ pub struct Errors {
     /// Whether the residuals exceed what the noise explains ([`super::misfit`]); `None`
     /// when the noise is not known (noise-free trials).
     pub outside: Option<bool>,
-    /// With a fitted response curve, its relative error over codes
-    /// [`RESPONSE_CODES`] against the photographs' true one; `None` when the curve is given.
+    /// With a fitted response curve, its relative error over codes [`RESPONSE_CODES`]
+    /// against the photographs' true one (mean over the channels); `None` when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub response_rel: Option<f64>,
 }
@@ -195,7 +195,8 @@ pub fn run_photographed(trial: &Trial, bracket_ev: &[f64], settings: &[Settings]
         .iter()
         .map(|s| {
             let cal = calibrate_images(&inputs, images.clone(), s)?;
-            let response_rel = (!matches!(s.response, ResponseMode::Given(_))).then(|| cal.response[1].relative_difference_over(&ResponseCurve::Srgb, RESPONSE_CODES[0], RESPONSE_CODES[1]));
+            // The mean over the channels: a per-channel mode fits three curves.
+            let response_rel = (!matches!(s.response, ResponseMode::Given(_))).then(|| cal.response.iter().map(|r| r.relative_difference_over(&ResponseCurve::Srgb, RESPONSE_CODES[0], RESPONSE_CODES[1])).sum::<f64>() / 3.0);
             Ok(Errors { response_rel, ..errors(trial.truth, &cal.fit, &s.grid, trial.reflectances, eval, curve_range)? })
         })
         .collect()

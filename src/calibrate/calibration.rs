@@ -254,7 +254,7 @@ pub fn calibrate_images(photos: &[PhotoInput], images: Vec<Photo>, settings: &Se
     // The joint response was fitted with the basis given (with `auto`, the first candidate);
     // when the selection chose another, the curve is fitted again with the chosen one, so
     // that the response and the sensitivities come from one model.
-    let (response, joint_response, out, observations) = if joint_response.is_some() && (kind.clone(), smoothness.clone()) != first {
+    let (response, joint_response, out, observations) = if joint_response.is_some() && (kind != first.0 || smoothness != first.1) {
         let (response, joint_response) = find_response(&photos, settings, &(kind.clone(), smoothness.clone()), &code_means)?;
         let (out, observations) = linearise(&photos, &located, &code_means, &response, settings)?;
         (response, joint_response, out, observations)

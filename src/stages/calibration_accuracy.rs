@@ -14,6 +14,7 @@ use crate::calibrate::accuracy::{self, Errors, Trial, default_smoothness};
 use crate::calibrate::basis::{Basis, BasisKind};
 use crate::calibrate::calibration::{ResponseMode, Settings};
 use crate::calibrate::grid::Grid;
+use crate::calibrate::response::ResponseCurve;
 use crate::calibrate::{families, model_selection, synthetic_cameras};
 use crate::manifest::calibrate::solve_grid;
 use crate::plot::{Axis, Colour, Mark, Plot, Series};
@@ -311,7 +312,8 @@ fn html_photographed(family: &[SummaryRow], synthetic: &[SummaryRow], evaluate: 
     let percent = 100.0 * ph.noise;
     let stops: Vec<String> = ph.bracket_ev.iter().map(|ev| format!("{ev:+}")).collect();
     let response = match &ph.response {
-        ResponseMode::Given(_) => "the sRGB curve given".to_string(),
+        ResponseMode::Given(ResponseCurve::Srgb) => "the sRGB curve given".to_string(),
+        ResponseMode::Given(_) => format!("the response {} (the photographs' is sRGB)", response_label(&ph.response)),
         mode => format!("the response fitted ({}; target ≤ 1% over codes 0.05–0.95)", response_label(mode)),
     };
     let how = format!(
